@@ -161,7 +161,8 @@ def _supersample(scenario: Scenario) -> int:
 def build_arm_loop(scenario: Scenario) -> ServoLoop:
     """Panda / UR5: Pinocchio kinematics, start by IK (or given joints), features from the chosen source."""
     from vsredund.robot.kinematics import ArmKinematics
-    from vsredund.sim.arm_plant import AnalyticFeatures, ArmPlant, FeatureSource
+    from vsredund.sim.arm_plant import AnalyticFeatures, ArmPlant
+    from vsredund.vision.source import FeatureSource
 
     kin = ArmKinematics(scenario.plant)
     desc = kin.description

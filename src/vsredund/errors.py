@@ -15,3 +15,12 @@ class ModelError(VsredundError):
 
 class UnreachableError(VsredundError):
     """Inverse kinematics could not place the camera at the requested pose."""
+
+
+class ServoStop(VsredundError):
+    """The run must stop now; ``reason`` says why (it goes into the metrics' events). Raised by plants and
+    feature sources (target lost, a joint limit about to be crossed, ...); the servo loop catches it."""
+
+    def __init__(self, reason: str) -> None:
+        super().__init__(reason)
+        self.reason = reason

@@ -15,16 +15,6 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import NDArray
 
-from vsredund.errors import VsredundError
-
-
-class ServoStop(VsredundError):
-    """The run must stop now; ``reason`` says why (it goes into the metrics' events)."""
-
-    def __init__(self, reason: str) -> None:
-        super().__init__(reason)
-        self.reason = reason
-
 
 @dataclass(frozen=True)
 class Measurement:

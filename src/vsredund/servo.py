@@ -15,7 +15,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vsredund.control.controller import ControlStep, RedundancyController
-from vsredund.plant import Measurement, Plant, ServoStop
+from vsredund.errors import ServoStop
+from vsredund.plant import Measurement, Plant
 from vsredund.trajectory import Trajectory, TrajectoryRecorder, column_names
 from vsredund.vision.features import DepthMode, feature_jacobian, interaction_matrix
 

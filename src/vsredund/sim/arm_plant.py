@@ -17,34 +17,21 @@ never applied — the run stops with the joint's name and limit.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Protocol
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin  # the arm's kinematics are Pinocchio's anyway (ArmKinematics); no per-call import
 from numpy.typing import NDArray
 
-from vsredund.plant import Applied, Measurement, ServoStop
+from vsredund.errors import ServoStop
+from vsredund.plant import Applied, Measurement
 from vsredund.spatial import inverse
 from vsredund.vision.features import project_points
+from vsredund.vision.source import Features, FeatureSource
 
 if TYPE_CHECKING:
     from vsredund.robot.kinematics import ArmKinematics
     from vsredund.sim.mujoco_arm import MujocoArm
-
-
-@dataclass(frozen=True)
-class Features:
-    s: NDArray[np.float64]  # normalised image coordinates (2N)
-    Z: NDArray[np.float64]  # depths for the interaction matrix (N, m)
-    image: NDArray[np.uint8] | None = None
-    corners_px: NDArray[np.float64] | None = None
-
-
-class FeatureSource(Protocol):
-    def features(self, q: NDArray[np.float64], T_cam_target: NDArray[np.float64]) -> Features:
-        """The features at joint positions q with the true target pose T_cam_target; ServoStop if lost."""
-        ...
 
 
 class AnalyticFeatures:

@@ -9,7 +9,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from vsredund.plant import Applied, Measurement, ServoStop, saturation_scale
+from vsredund.errors import ServoStop
+from vsredund.plant import Applied, Measurement, saturation_scale
 from vsredund.spatial import exp_se3, inverse
 from vsredund.vision.features import project_points
 

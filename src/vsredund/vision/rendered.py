@@ -20,12 +20,12 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
-from vsredund.plant import ServoStop
-from vsredund.sim.arm_plant import Features
+from vsredund.errors import ServoStop
 from vsredund.vision.camera import PinholeCamera
 from vsredund.vision.corners import CornerTracker, DetectionFailure, corrupt, detect_square_corners
 from vsredund.vision.features import MIN_DEPTH_M
 from vsredund.vision.pose import estimate_square_pose
+from vsredund.vision.source import Features
 
 # The occluder enters half-way between the camera and corner 0 of the square, on their line of sight, with a
 # radius that covers 0.3 × the square's side in the image around that corner: the target is cut, not hidden.
