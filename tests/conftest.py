@@ -21,7 +21,7 @@ _RUNS: dict[str, object] = {}
 def run_scenario():
     """run_scenario(name) -> Trajectory of the bundled scenario, computed once per test session."""
     from vsredund.build import build_loop
-    from vsredund.scenario import load_scenario, resolve_scenario
+    from vsredund.config import load_scenario, resolve_scenario
 
     def _run(name: str):
         if name not in _RUNS:

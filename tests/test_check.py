@@ -13,7 +13,7 @@ import pytest
 
 from vsredund import check as chk
 from vsredund.cli import main
-from vsredund.scenario import load_scenario, scenario_paths
+from vsredund.config import load_scenario, scenario_paths
 
 BASE = "paper-case2b"  # free camera, 412 iterations, about 50 ms per run
 

@@ -14,15 +14,15 @@ import numpy as np
 import pytest
 
 from vsredund.build import build_loop
+from vsredund.config import load_scenario, scenario_paths
 from vsredund.metrics import compute_metrics
-from vsredund.scenario import load_scenario, scenario_paths
 
 FRESH_RUN = """
 import json, sys
 import numpy as np
 from vsredund.build import build_loop
 from vsredund.metrics import compute_metrics
-from vsredund.scenario import load_scenario
+from vsredund.config import load_scenario
 from pathlib import Path
 traj = build_loop(load_scenario(Path(sys.argv[1]))).run()
 np.save(sys.argv[2], traj.data)

@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 
 from vsredund.build import build_loop
+from vsredund.config import parse_scenario, resolve_scenario
 from vsredund.metrics import compute_metrics
-from vsredund.scenario import parse_scenario, resolve_scenario
 
 MARGIN_BOUND_RAD = 0.3  # the bound stated in scenarios/panda-jointlimit-large.toml
 JOINT7 = 6  # panda_joint7, index in q
@@ -61,7 +61,7 @@ def test_panda_large_operator_keeps_joint7_above_the_bound_and_converges(run_sce
     q = _q(traj)
     assert m["converged"]
     assert m["min_joint_margin"] > MARGIN_BOUND_RAD  # measured 0.350 rad, at joint 7
-    assert int(np.argmin(np.minimum(q - traj.q_min, traj.q_max - q).min(axis=0))) == JOINT7
+    assert int(np.argmin(np.minimum(q - traj.joints.q_min_rad, traj.joints.q_max_rad - q).min(axis=0))) == JOINT7
     assert m["band_iterations"] > 0 and m["secondary_active_iterations"] > 0
     assert m["joint_limit_rho"] == pytest.approx(0.1)
 

@@ -7,9 +7,9 @@ from __future__ import annotations
 
 import pytest
 
+from vsredund.config import parse_scenario
 from vsredund.errors import ScenarioError
 from vsredund.metrics import compute_metrics
-from vsredund.scenario import parse_scenario
 
 MARGIN_BOUND_RAD = 0.15  # the bound stated in scenarios/ur5-jointlimit-*.toml
 
@@ -84,7 +84,7 @@ def test_joint_limits_parsed_and_built_next_to_the_twist():
     raw = _raw(task="iterative", rho=0.2, lambda_tune=1.0)
     raw["secondary"] = {"velocity": [0.01, 0, 0, 0, 0, 0]}
     sc = parse_scenario(raw, "f.toml")
-    assert sc.joint_limit_task == "iterative" and sc.joint_limit_params["rho"] == 0.2
+    assert sc.joint_limits is not None and sc.joint_limits.task == "iterative" and sc.joint_limits.rho == 0.2
     tasks = secondary_tasks(sc, [-1.0] * 6, [1.0] * 6)
     assert isinstance(tasks[0], ConstantTwist) and isinstance(tasks[1], IterativeJointLimitAvoidance)
     assert tasks[1].rho == 0.2 and tasks[1].lambda_tune == 1.0

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from vsredund.build import build_loop
+from vsredund.config import load_scenario, resolve_scenario
 from vsredund.metrics import compute_metrics
-from vsredund.scenario import load_scenario, resolve_scenario
 
 TOL = 1e-4
 
@@ -99,10 +99,10 @@ def test_eq29_secondary_task_leaves_error_norm_unchanged_to_first_order():
         m = loop.plant.measure()
         from vsredund.vision.features import interaction_matrix
 
-        e0 = m.s - loop.s_star
+        e0 = m.s - loop.task.s_star
         step = loop.controller.compute(e0, interaction_matrix(m.s, m.Z))
         loop.plant.apply(step.qdot, dt)
-        return np.linalg.norm(loop.plant.measure().s - loop.s_star) - np.linalg.norm(e0)
+        return np.linalg.norm(loop.plant.measure().s - loop.task.s_star) - np.linalg.norm(e0)
 
     gaps = [abs(delta_norm(dt, True) - delta_norm(dt, False)) for dt in (0.02, 0.01, 0.005)]
     # the secondary motion is first-order invisible: halving dt divides the gap by ~4 (second order)

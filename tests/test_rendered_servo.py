@@ -11,13 +11,13 @@ import numpy as np
 import pytest
 
 from vsredund.cli import main
+from vsredund.config import load_scenario, parse_scenario, scenario_paths
 from vsredund.errors import ScenarioError
 from vsredund.metrics import compute_metrics
 from vsredund.record.files import read_trajectory_csv
-from vsredund.scenario import load_scenario, parse_scenario, scenario_paths
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
-RENDERED = [n for n, p in scenario_paths().items() if load_scenario(p).vision_features == "rendered"]
+RENDERED = [n for n, p in scenario_paths().items() if load_scenario(p).features == "rendered"]
 
 
 def test_rendered_panda_converges_to_the_detection_noise_bound(run_scenario):
@@ -44,11 +44,11 @@ def test_target_out_of_view_stops_safely(tmp_path):
 
 def test_arm_scenarios_are_rendered_by_default_and_analytic_stays_selectable():
     raw = {"name": "x", "plant": "panda", "camera": {"start": [0, 0, 0.6, 0, 0, 0], "goal": [0, 0, 0.3, 0, 0, 0]}}
-    assert parse_scenario(raw, "f.toml").vision_features == "rendered"
-    assert parse_scenario({**raw, "vision": {"features": "analytic"}}, "f.toml").vision_features == "analytic"
-    assert parse_scenario({**raw, "plant": "free-camera"}, "f.toml").vision_features == "analytic"
+    assert parse_scenario(raw, "f.toml").features == "rendered"
+    assert parse_scenario({**raw, "vision": {"features": "analytic"}}, "f.toml").features == "analytic"
+    assert parse_scenario({**raw, "plant": "free-camera"}, "f.toml").features == "analytic"
     assert {"panda-case3e", "panda-case2b", "ur5-case3e", "panda-taught", "panda-occluded"} <= set(RENDERED)
-    assert load_scenario(SCENARIOS / "panda-case3e-analytic.toml").vision_features == "analytic"
+    assert load_scenario(SCENARIOS / "panda-case3e-analytic.toml").features == "analytic"
 
 
 @pytest.mark.parametrize("name", RENDERED)
@@ -106,7 +106,7 @@ def test_taught_desired_features_and_estimated_depth_converge(run_scenario):
     assert m["depth_error_mm"] < 1.5 and m["depth_error_mm_max"] < 5.0  # estimated Z along the run vs the truth
     analytic_goal = load_scenario(SCENARIOS / "panda-case3e.toml")
     s_star_analytic = np.array([[-0.2, -0.2], [0.2, -0.2], [0.2, 0.2], [-0.2, 0.2]]).reshape(-1)
-    assert analytic_goal.goal == load_scenario(SCENARIOS / "panda-taught.toml").goal
+    assert analytic_goal.camera.goal == load_scenario(SCENARIOS / "panda-taught.toml").camera.goal
     assert 0.0 < np.abs(traj.s_star - s_star_analytic).max() < 0.5 / 207.8  # from the image, not the model
 
 
@@ -116,7 +116,7 @@ def test_taught_desired_features_and_estimated_depth_converge(run_scenario):
         ({"features": "analytic"}, "estimated", "[controller] depth = 'estimated' needs rendered features"),
         ({"features": "analytic", "desired": "taught"}, "current", "[vision] desired = 'taught' needs rendered"),
         ({"features": "analytic", "occluder_at": 1.0}, "current", "[vision] occluder_at needs rendered features"),
-        ({"occluder_at": -1.0}, "current", "[vision] occluder_at must be >= 0 s"),
+        ({"occluder_at": -1.0}, "current", "[vision] occluder_at must be >= 0"),
         (None, "estimated", "[controller] depth = 'estimated' needs rendered features"),
     ],
 )
@@ -154,11 +154,11 @@ def test_supersampled_antialiasing_is_a_box_filter_of_the_larger_render(tmp_path
     import dataclasses
 
     from vsredund.build import build_loop
-    from vsredund.scenario import load_scenario
+    from vsredund.config import load_scenario
     from vsredund.vision.rendered import SUPERSAMPLE, render_wrist_image
 
-    scenario = dataclasses.replace(
-        load_scenario(SCENARIOS / "panda-case3e.toml"), vision_antialiasing="supersample", max_iterations=5
+    scenario = load_scenario(SCENARIOS / "panda-case3e.toml").with_(
+        vision={"antialiasing": "supersample"}, max_iterations=5
     )
     loop = build_loop(scenario)
     sim, camera = loop.plant.sim, loop.plant.source.camera
@@ -178,7 +178,7 @@ def test_a_quadrilateral_that_is_not_the_square_stops_the_run():
     not servoed on: no square of the known side explains the corners, so the target counts as lost."""
     import pytest
 
-    from vsredund.plant import ServoStop
+    from vsredund.errors import ServoStop
     from vsredund.spatial import pose_from_vector
     from vsredund.vision.camera import PinholeCamera
     from vsredund.vision.features import square_corners

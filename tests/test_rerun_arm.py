@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 
 from vsredund.cli import main
+from vsredund.config import load_scenario, scenarios_dir
 from vsredund.record.files import read_trajectory_csv
 from vsredund.robot.kinematics import ArmKinematics
-from vsredund.scenario import load_scenario, scenarios_dir
 from vsredund.sim.arm_plant import AnalyticFeatures, ArmPlant
 
 rr = pytest.importorskip("rerun")
@@ -170,7 +170,7 @@ def _check_robot(
 def test_kinematic_arm_recording_has_the_robot(tmp_path: Path) -> None:
     scenario, rrd, csv = _record(tmp_path, "panda-case2b", N_ITERATIONS, "analytic")
     s = load_scenario(scenario)
-    assert s.plant == "panda" and s.vision_features == "analytic" and s.robot_mode == "kinematic"
+    assert s.plant == "panda" and s.features == "analytic" and s.robot.mode == "kinematic"
     _, kin, qs = _check_robot(rrd, *read_trajectory_csv(csv), "panda")
     assert qs.shape == (N_ITERATIONS, kin.n)
     assert np.ptp(qs, axis=0).max() > 1e-3  # the arm moved: poses differ from one iteration to the next
@@ -194,7 +194,7 @@ def test_link_transforms_survive_small_and_time_based_flushes(
 def test_rendered_arm_recording_has_the_robot_and_the_images(tmp_path: Path) -> None:
     iterations = 5
     scenario, rrd, csv = _record(tmp_path, "panda-case2b", iterations, "rendered")
-    assert load_scenario(scenario).vision_features == "rendered"
+    assert load_scenario(scenario).features == "rendered"
     temporal, _, _ = _check_robot(rrd, *read_trajectory_csv(csv), load_scenario(scenario).plant)
     k = [i for chunk in temporal["/" + rl.IMAGE] for i in chunk.to_record_batch().column("iteration").to_pylist()]
     assert sorted(k) == list(range(iterations))  # one wrist image per iteration

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from vsredund.cli import main
+from vsredund.config import scenarios_dir
 from vsredund.record.files import read_trajectory_csv
-from vsredund.scenario import scenarios_dir
 
 rr = pytest.importorskip("rerun")
 from rerun.chunk import RrdReader  # noqa: E402
@@ -166,7 +166,7 @@ class _ArmLike:
 
 def test_arm_interface_images_and_links(tmp_path: Path) -> None:
     from vsredund.build import build_loop
-    from vsredund.scenario import load_scenario
+    from vsredund.config import load_scenario
 
     scenario = load_scenario(_short_scenario(tmp_path, iterations=5))
     loop = build_loop(scenario)

@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from vsredund.cli import main
+from vsredund.config import load_scenario, scenario_paths
 from vsredund.record.files import read_trajectory_csv
-from vsredund.scenario import load_scenario, scenario_paths
 
 GOOD = """
 name = "tmp"

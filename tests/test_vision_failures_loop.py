@@ -18,11 +18,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import vsredund.build
+import vsredund.api
 from vsredund.cli import main
+from vsredund.config import load_scenario
 from vsredund.errors import ScenarioError
 from vsredund.record.files import read_trajectory_csv
-from vsredund.scenario import load_scenario
 from vsredund.servo import ServoLoop
 from vsredund.spatial import inverse
 from vsredund.vision.camera import PinholeCamera
@@ -49,14 +49,14 @@ def _rendered_panda_scenario() -> Path:
             continue  # a file being edited
         plain = (
             s.plant == "panda"
-            and s.vision_features == "rendered"
-            and s.robot_mode == "kinematic"
-            and getattr(s, "vision_desired", "analytic") == "analytic"
-            and getattr(s, "vision_occluder_at_s", None) is None
-            and s.vision_noise_std_grey == 0.0
-            and s.vision_blur_px == 0.0
-            and str(s.depth) != "estimated"
-            and s.joint_limit_task is None
+            and s.features == "rendered"
+            and s.robot.mode == "kinematic"
+            and s.vision.desired == "analytic"
+            and s.vision.occluder_at_s is None
+            and s.vision.noise_px_std == 0.0
+            and s.vision.blur_px == 0.0
+            and s.controller.depth != "estimated"
+            and s.joint_limits is None
         )
         if plain:
             found.append(path)
@@ -259,7 +259,7 @@ def test_the_cli_exits_1_and_writes_its_outputs(scenario_file, tmp_path, monkeyp
         loop.plant.source.sim = SyntheticWrist(loop, corruption, K)
         return loop
 
-    monkeypatch.setattr(vsredund.build, "build_loop", build_with_synthetic_wrist)
+    monkeypatch.setattr(vsredund.api, "build_loop", build_with_synthetic_wrist)  # what `vsredund run` calls
     out = tmp_path / "out"
     assert main(["run", str(scenario_file), "--out", str(out)]) == 1
     metrics = json.loads((out / "metrics.json").read_text(encoding="utf-8"))

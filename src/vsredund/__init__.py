@@ -3,6 +3,15 @@
 Marey & Chaumette, "A new large projection operator for the redundancy framework", ICRA 2010.
 The math core (:mod:`vsredund.control`, :mod:`vsredund.vision.features`, :mod:`vsredund.spatial`)
 is pure numpy; simulators, renderers and loggers live at the edges and are imported only where used.
+
+    import vsredund
+    result = vsredund.run("paper-case2b")
+    print(result.status, result.metrics["iterations"])
 """
 
+from vsredund.api import Result, Status, load, run
+from vsredund.config import Scenario
+
 __version__ = "0.1.0"
+
+__all__ = ["Result", "Scenario", "Status", "__version__", "load", "run"]

@@ -7,7 +7,6 @@ least noisy estimate of the intrinsic cost on a shared 2-core machine).
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import time
 from collections.abc import Callable
 from functools import partial
@@ -16,7 +15,10 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 if TYPE_CHECKING:
-    from vsredund.scenario import Scenario
+    from vsredund.config import Scenario
+    from vsredund.servo import ServoLoop
+    from vsredund.sim.arm_plant import ArmPlant
+    from vsredund.vision.rendered import RenderedFeatures
 
 
 def best_of(fn: Callable[[], object], number: int, rounds: int = 5) -> float:
@@ -59,7 +61,7 @@ def _build_and_run(scenario: Scenario) -> object:
 
 def bench_free_camera(names: tuple[str, ...] = ("paper-case2b", "paper-case3e")) -> dict[str, float]:
     from vsredund.build import build_loop
-    from vsredund.scenario import load_scenario, resolve_scenario
+    from vsredund.config import load_scenario, resolve_scenario
 
     out = {}
     for name in names:
@@ -74,12 +76,12 @@ def bench_free_camera(names: tuple[str, ...] = ("paper-case2b", "paper-case3e"))
 def bench_arm_kinematic(names: tuple[str, ...] = ("panda-case2b", "ur5-case2b")) -> dict[str, float]:
     """One kinematic-mode iteration without rendering: Jacobian + features + law + integration."""
     from vsredund.build import build_loop
-    from vsredund.scenario import load_scenario, resolve_scenario
+    from vsredund.config import load_scenario, resolve_scenario
 
     out = {}
     for name in names:
         # analytic features: the arms render by default now, and this measures the loop without the image
-        scenario = dataclasses.replace(load_scenario(resolve_scenario(name)), vision_features="analytic")
+        scenario = load_scenario(resolve_scenario(name)).with_(vision={"features": "analytic"})
         iterations = len(build_loop(scenario).run())
         loops = [build_loop(scenario) for _ in range(3)]  # IK start solved outside the timing
         best = np.inf
@@ -89,6 +91,17 @@ def bench_arm_kinematic(names: tuple[str, ...] = ("panda-case2b", "ur5-case2b"))
             best = min(best, time.perf_counter() - t0)
         out[f"kinematic arm iteration ({name}, {iterations} iterations)"] = best / iterations
     return out
+
+
+def _rendered_plant(loop: ServoLoop) -> tuple[ArmPlant, RenderedFeatures]:
+    """The arm plant of a rendered loop and its rendered feature source (the bench times their parts)."""
+    from vsredund.sim.arm_plant import ArmPlant
+    from vsredund.vision.rendered import RenderedFeatures
+
+    plant = loop.plant
+    if not (isinstance(plant, ArmPlant) and isinstance(plant.source, RenderedFeatures)):
+        raise TypeError("bench_rendered needs an arm scenario with rendered features")
+    return plant, plant.source
 
 
 def bench_rendered(
@@ -101,7 +114,7 @@ def bench_rendered(
     detect + kinematics + law + integration) over the first `iterations` of `name`, per image size and
     `[vision] antialiasing` setting (see vision/rendered.py)."""
     from vsredund.build import build_loop
-    from vsredund.scenario import load_scenario, resolve_scenario
+    from vsredund.config import load_scenario, resolve_scenario
     from vsredund.vision.corners import detect_square_corners
     from vsredund.vision.rendered import render_wrist_image
 
@@ -109,21 +122,17 @@ def bench_rendered(
     out = {}
     for width, height in sizes:
         for setting in settings:
-            scenario = dataclasses.replace(
-                base,
-                width_px=width,
-                height_px=height,
-                vision_features="rendered",
-                vision_antialiasing=setting,
+            scenario = base.with_(
+                camera={"width": width, "height": height},
+                vision={"features": "rendered", "antialiasing": setting},
                 max_iterations=iterations,
             )
             tag = f"{width}x{height}, antialiasing {setting}"
-            loop = build_loop(scenario)
-            k = loop.plant.source.supersample  # type: ignore[attr-defined]
-            sim, camera = loop.plant.sim, loop.plant.source.camera  # type: ignore[attr-defined]
+            plant, source = _rendered_plant(build_loop(scenario))
+            k, sim, camera = source.supersample, source.sim, source.camera
             image = render_wrist_image(sim, camera, k)
-            loop.plant.measure()  # one frame so that the tracker holds this image's corners: the tracking case
-            reference = loop.plant.source.tracker.corners_px  # type: ignore[attr-defined]
+            plant.measure()  # one frame so that the tracker holds this image's corners: the tracking case
+            reference = source.tracker.corners_px
             out[f"render wrist frame ({tag})"] = best_of(partial(render_wrist_image, sim, camera, k), 20, rounds=3)
             out[f"detect corners, tracking ({tag})"] = best_of(
                 partial(detect_square_corners, image, reference), 20, rounds=3
@@ -132,7 +141,7 @@ def bench_rendered(
             for _ in range(2):
                 loop = build_loop(scenario)
                 # the GL context and framebuffer are made on the first render: outside the timing
-                render_wrist_image(loop.plant.sim, camera, k)  # type: ignore[attr-defined]
+                render_wrist_image(_rendered_plant(loop)[1].sim, camera, k)
                 t0 = time.perf_counter()
                 n = len(loop.run())
                 best = min(best, (time.perf_counter() - t0) / n)

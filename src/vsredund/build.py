@@ -7,20 +7,30 @@ The free camera needs nothing beyond numpy; arm plants import their simulator ad
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+from vsredund.config import DepthChoice, DesiredSource, FeatureSource, JointLimitTask, RobotMode, Scenario
+from vsredund.config.enums import Antialiasing
 from vsredund.control.controller import RedundancyController
 from vsredund.control.joint_limits import GradientJointLimitAvoidance, IterativeJointLimitAvoidance
 from vsredund.control.secondary import ConstantJointVelocity, ConstantTwist, SecondaryTask
 from vsredund.errors import ScenarioError, UnreachableError
 from vsredund.plant import Plant
-from vsredund.scenario import Scenario
 from vsredund.servo import ServoLoop
 from vsredund.sim.free_camera import FreeCamera
 from vsredund.spatial import inverse, pose_from_vector
-from vsredund.vision.features import project_points, square_corners
+from vsredund.vision.features import DepthMode, project_points, square_corners
+from vsredund.vision.tasks import PointFeatureTask
+
+if TYPE_CHECKING:  # adapters imported lazily below: a free-camera build never loads them
+    from vsredund.robot.kinematics import ArmKinematics
+    from vsredund.sim.mujoco_arm import MujocoArm
+    from vsredund.vision.camera import PinholeCamera
+    from vsredund.vision.source import FeatureSource as FeatureSourceContract
+
+__all__ = ["arm_start", "build_arm_loop", "build_loop", "depth_mode", "secondary_tasks"]
 
 
 def secondary_tasks(
@@ -31,39 +41,41 @@ def secondary_tasks(
     A ``[joint_limits]`` task needs the arm's joint limits ``q_min``/``q_max`` (rad), given by
     :func:`build_arm_loop`."""
     tasks: list[SecondaryTask] = []
-    if scenario.secondary_twist is not None:
-        tasks.append(ConstantTwist(np.array(scenario.secondary_twist)))
-    if scenario.secondary_joint_velocity is not None:
-        tasks.append(ConstantJointVelocity(np.array(scenario.secondary_joint_velocity)))
-    if scenario.joint_limit_task is not None:
+    twist = scenario.secondary.twist_cam
+    if twist is not None:
+        tasks.append(ConstantTwist(np.array(twist)))
+    if scenario.secondary.joint_velocity is not None:
+        tasks.append(ConstantJointVelocity(np.array(scenario.secondary.joint_velocity)))
+    jl = scenario.joint_limits
+    if jl is not None:
         if q_min is None or q_max is None:
-            raise ScenarioError(f"{scenario.path or scenario.name}: [joint_limits] needs the arm's joint limits")
-        p = scenario.joint_limit_params
-        if scenario.joint_limit_task == "gradient":
-            tasks.append(GradientJointLimitAvoidance(q_min, q_max, rho=p["rho"], gain_rad_s=p["gain"]))
+            raise ScenarioError(f"{scenario.label}: [joint_limits] needs the arm's joint limits")
+        if jl.task is JointLimitTask.GRADIENT:
+            tasks.append(GradientJointLimitAvoidance(q_min, q_max, rho=jl.rho, gain_rad_s=jl.gain))
         else:
             tasks.append(
                 IterativeJointLimitAvoidance(
                     q_min,
                     q_max,
-                    rho=p["rho"],
-                    rho1=p["rho1"],
-                    lambda_tune=p["lambda_tune"],
-                    recovery_gain_per_s=p["recovery_gain"],
-                    pivot_floor=p["pivot_floor"],
-                    max_correction_rad_s=p.get("max_correction", math.inf),
+                    rho=jl.rho,
+                    rho1=jl.rho1,
+                    lambda_tune=jl.lambda_tune,
+                    recovery_gain_per_s=jl.recovery_gain,
+                    pivot_floor=jl.pivot_floor,
+                    max_correction_rad_s=math.inf if jl.max_correction is None else jl.max_correction,
                 )
             )
     return tasks
 
 
 def build_loop(scenario: Scenario) -> ServoLoop:
-    if scenario.plant != "free-camera":
+    """A ready loop for `scenario`: plant, point-feature task, controller and its secondary tasks."""
+    if scenario.plant.is_arm:
         return build_arm_loop(scenario)
-    corners = square_corners(scenario.target_side_m)
-    s_star, Z_star = project_points(pose_from_vector(np.array(scenario.goal)), corners)
+    corners = square_corners(scenario.target.side_m)
+    s_star, Z_star = project_points(pose_from_vector(np.array(scenario.camera.goal)), corners)
     plant = FreeCamera(
-        pose_from_vector(np.array(scenario.start)),
+        pose_from_vector(np.array(scenario.camera.start)),
         corners,
         max_linear_speed=scenario.max_linear_speed,
         max_angular_speed_rad=scenario.max_angular_speed_rad,
@@ -71,64 +83,74 @@ def build_loop(scenario: Scenario) -> ServoLoop:
     return _servo_loop(scenario, plant, s_star, Z_star, secondary_tasks(scenario))
 
 
+def depth_mode(scenario: Scenario) -> DepthMode:
+    """The interaction matrix of the point task: "estimated" is L(s, Z) with Z from the estimated pose."""
+    depth = scenario.controller.depth
+    return DepthMode.CURRENT if depth is DepthChoice.ESTIMATED else DepthMode(depth.value)
+
+
 def _servo_loop(
-    scenario: Scenario, plant: Plant, s_star: np.ndarray, Z_star: np.ndarray, tasks: list[SecondaryTask], **arm: Any
+    scenario: Scenario,
+    plant: Plant,
+    s_star: np.ndarray,
+    Z_star: np.ndarray,
+    tasks: list[SecondaryTask],
+    extra_metrics: dict[str, float] | None = None,
 ) -> ServoLoop:
-    """The loop settings every plant shares; `arm` adds joint names, limits and run extras for arms."""
+    """The loop settings every plant shares."""
+    jl = scenario.joint_limits
     return ServoLoop(
         plant=plant,
         controller=RedundancyController(scenario.controller, tasks),
-        s_star=s_star,
-        Z_star=Z_star,
-        depth_mode=scenario.depth,
+        task=PointFeatureTask(s_star, Z_star, depth_mode(scenario)),
         dt_s=scenario.dt_s,
         max_iterations=scenario.max_iterations,
         tolerance=scenario.tolerance,
-        **arm,
+        band_rho=None if jl is None else jl.rho,  # for metrics.band_iterations
+        extra_metrics={} if extra_metrics is None else extra_metrics,
     )
 
 
 def _joint_vector(scenario: Scenario, key: str, values: tuple[float, ...], n: int) -> np.ndarray:
     if len(values) != n:
-        raise ScenarioError(
-            f"{scenario.path or scenario.name}: {key} must have {n} values for {scenario.plant}, got {len(values)}"
-        )
+        raise ScenarioError(f"{scenario.label}: {key} must have {n} values for {scenario.plant}, got {len(values)}")
     return np.array(values)
 
 
 def _taught_desired(
     scenario: Scenario,
-    kin: Any,
-    sim: Any,
-    camera: Any,
+    kin: ArmKinematics,
+    sim: MujocoArm,
+    camera: PinholeCamera,
     T_world_target: np.ndarray,
     T_cam_target_goal: np.ndarray,
     s_nominal: np.ndarray,
     q_start: np.ndarray,
-    extras: dict[str, object],
+    extra_metrics: dict[str, float],
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``[vision] desired = "taught"``: IK to the goal camera pose, render there, detect: s* from the image.
 
     Z* (for the "desired"/"mean" matrices) comes from the pose reached at the goal configuration, or from
-    the pose estimated on the taught corners when the depth is estimated. ``extras`` gets the taught
+    the pose estimated on the taught corners when the depth is estimated. ``extra_metrics`` gets the taught
     corners' error against the analytic projection [px] (``taught_error_px``)."""
     from vsredund.vision.rendered import teach_desired
 
-    where = str(scenario.path or scenario.name)
+    where = scenario.label
     q_goal = _solve_ik(
         kin,
         T_world_target @ inverse(T_cam_target_goal),
         q_start,
-        f"{where}: [vision] desired = 'taught': [camera] goal = {list(scenario.goal)} cannot be reached by "
+        f"{where}: [vision] desired = 'taught': [camera] goal = {list(scenario.camera.goal)} cannot be reached by "
         f"{scenario.plant}",
     )
+    side_m = scenario.target.side_m
     try:
         s_star, corners_px, T_est = teach_desired(
             sim,
             camera,
             q_goal,
             s_nominal,
-            side_m=scenario.target_side_m,
+            side_m=side_m,
             T_cam_target_prior=T_cam_target_goal,
             supersample=_supersample(scenario),
         )
@@ -136,15 +158,16 @@ def _taught_desired(
         raise ScenarioError(f"{where}: [vision] desired = 'taught': {exc}") from None
     sim.set_q(q_start)
     T_cam_target_reached = inverse(kin.camera_pose_and_jacobian(q_goal)[0]) @ T_world_target
-    corners = square_corners(scenario.target_side_m)
+    corners = square_corners(side_m)
     _, Z_reached = project_points(T_cam_target_reached, corners)
-    Z_star = (corners @ T_est[:3, :3].T + T_est[:3, 3])[:, 2] if scenario.depth_estimated else Z_reached
+    estimated = scenario.controller.depth is DepthChoice.ESTIMATED
+    Z_star = (corners @ T_est[:3, :3].T + T_est[:3, 3])[:, 2] if estimated else Z_reached
     truth_px = camera.project(corners @ T_cam_target_reached[:3, :3].T + T_cam_target_reached[:3, 3])
-    extras["taught_error_px"] = float(np.linalg.norm(corners_px - truth_px, axis=1).max())
+    extra_metrics["taught_error_px"] = float(np.linalg.norm(corners_px - truth_px, axis=1).max())
     return s_star, Z_star, T_est
 
 
-def _solve_ik(kin: Any, T_world_cam: np.ndarray, seed: np.ndarray, what: str) -> np.ndarray:
+def _solve_ik(kin: ArmKinematics, T_world_cam: np.ndarray, seed: np.ndarray, what: str) -> np.ndarray:
     """IK for a camera pose the scenario asks for; an unreachable one names the scenario and the key."""
     try:
         return np.asarray(kin.solve_ik(T_world_cam, seed))
@@ -155,99 +178,112 @@ def _solve_ik(kin: Any, T_world_cam: np.ndarray, seed: np.ndarray, what: str) ->
 def _supersample(scenario: Scenario) -> int:
     from vsredund.vision.rendered import SUPERSAMPLE
 
-    return SUPERSAMPLE if scenario.vision_antialiasing == "supersample" else 1
+    return SUPERSAMPLE if scenario.vision.antialiasing is Antialiasing.SUPERSAMPLE else 1
+
+
+def _start_configuration(scenario: Scenario, kin: ArmKinematics, T_world_target: np.ndarray) -> np.ndarray:
+    """[robot] start_joints as given, or IK of [camera] start from [robot] seed (default: the home pose)."""
+    robot = scenario.robot
+    if robot.start_joints is not None:
+        q_start = _joint_vector(scenario, "[robot] start_joints", robot.start_joints, kin.n)
+        if not kin.within_limits(q_start):
+            raise ScenarioError(
+                f"{scenario.label}: [robot] start_joints is outside the joint limits of {scenario.plant}"
+            )
+        return q_start
+    seed = kin.q_home if robot.seed is None else _joint_vector(scenario, "[robot] seed", robot.seed, kin.n)
+    return _solve_ik(
+        kin,
+        T_world_target @ inverse(pose_from_vector(np.array(scenario.camera.start))),
+        seed,
+        f"{scenario.label}: [camera] start = {list(scenario.camera.start)} cannot be reached by {scenario.plant} "
+        f"with the target at {np.round(T_world_target[:3, 3], 4).tolist()} m",
+    )
+
+
+def arm_start(scenario: Scenario) -> tuple[ArmKinematics, np.ndarray, np.ndarray]:
+    """The arm's kinematics, its start configuration q_start [rad] and T_world_target (the scene at k = 0)."""
+    from vsredund.robot.kinematics import ArmKinematics
+
+    kin = ArmKinematics(scenario.plant.value)
+    pose = scenario.target.pose
+    T_world_target = kin.description.T_world_target if pose is None else pose_from_vector(np.array(pose))
+    return kin, _start_configuration(scenario, kin, T_world_target), T_world_target
 
 
 def build_arm_loop(scenario: Scenario) -> ServoLoop:
     """Panda / UR5: Pinocchio kinematics, start by IK (or given joints), features from the chosen source."""
-    from vsredund.robot.kinematics import ArmKinematics
     from vsredund.sim.arm_plant import AnalyticFeatures, ArmPlant
-    from vsredund.vision.source import FeatureSource
 
-    kin = ArmKinematics(scenario.plant)
-    desc = kin.description
-    where = str(scenario.path or scenario.name)
-    T_world_target = (
-        desc.T_world_target
-        if scenario.target_pose_world is None
-        else pose_from_vector(np.array(scenario.target_pose_world))
-    )
-    corners = square_corners(scenario.target_side_m)
-    T_cam_target_goal = pose_from_vector(np.array(scenario.goal))
+    kin, q_start, T_world_target = arm_start(scenario)
+    corners = square_corners(scenario.target.side_m)
+    T_cam_target_goal = pose_from_vector(np.array(scenario.camera.goal))
     s_star, Z_star = project_points(T_cam_target_goal, corners)
-
-    if scenario.robot_start_joints is not None:
-        q_start = _joint_vector(scenario, "[robot] start_joints", scenario.robot_start_joints, kin.n)
-        if not kin.within_limits(q_start):
-            raise ScenarioError(f"{where}: [robot] start_joints is outside the joint limits of {scenario.plant}")
-    else:
-        seed = (
-            kin.q_home
-            if scenario.robot_seed is None
-            else _joint_vector(scenario, "[robot] seed", scenario.robot_seed, kin.n)
-        )
-        q_start = _solve_ik(
-            kin,
-            T_world_target @ inverse(pose_from_vector(np.array(scenario.start))),
-            seed,
-            f"{where}: [camera] start = {list(scenario.start)} cannot be reached by {scenario.plant} "
-            f"with the target at {np.round(T_world_target[:3, 3], 4).tolist()} m",
-        )
-    if scenario.secondary_joint_velocity is not None:
-        _joint_vector(scenario, "[secondary] joint_velocity", scenario.secondary_joint_velocity, kin.n)
+    if scenario.secondary.joint_velocity is not None:
+        _joint_vector(scenario, "[secondary] joint_velocity", scenario.secondary.joint_velocity, kin.n)
 
     sim = None
-    rendered = scenario.vision_features == "rendered"
-    if scenario.robot_mode == "dynamic" or rendered:
+    rendered = scenario.features is FeatureSource.RENDERED
+    if scenario.robot.mode is RobotMode.DYNAMIC or rendered:
         from vsredund.sim.mujoco_arm import MujocoArm
 
-        sim = MujocoArm(desc)
+        sim = MujocoArm(kin.description)
         if rendered:
             # antialiasing of the wrist image: the measured trade-offs are in vision/rendered.py
             from vsredund.vision.rendered import MSAA_SAMPLES
 
-            sim.model.vis.quality.offsamples = MSAA_SAMPLES if scenario.vision_antialiasing == "msaa" else 0
-        sim.set_target(T_world_target, scenario.target_side_m)
-    source: FeatureSource = AnalyticFeatures(corners)
-    # the activation band's ρ goes into the run's extras, for metrics.band_iterations
-    extras: dict[str, object] = (
-        {} if scenario.joint_limit_task is None else {"joint_limit_rho": scenario.joint_limit_params["rho"]}
-    )
+            msaa = scenario.vision.antialiasing is Antialiasing.MSAA
+            sim.model.vis.quality.offsamples = MSAA_SAMPLES if msaa else 0
+        sim.set_target(T_world_target, scenario.target.side_m)
+    source: FeatureSourceContract = AnalyticFeatures(corners)
+    extra_metrics: dict[str, float] = {}
+    camera = None
     if rendered and sim is not None:
-        from vsredund.vision.camera import PinholeCamera
-        from vsredund.vision.rendered import RenderedFeatures
-
-        camera = PinholeCamera(scenario.width_px, scenario.height_px, scenario.fovy_deg)
-        T_cam_target_desired = T_cam_target_goal  # the IPPE prior of the first estimated pose
-        if scenario.vision_desired == "taught":
-            s_star, Z_star, T_cam_target_desired = _taught_desired(
-                scenario, kin, sim, camera, T_world_target, T_cam_target_goal, s_star, q_start, extras
-            )
-        occluder_at = scenario.vision_occluder_at_s
-        source = RenderedFeatures(
-            sim,
-            camera,
-            corners,
-            s_star,
-            sync_joints=scenario.robot_mode == "kinematic",
-            noise_std_grey=scenario.vision_noise_std_grey,
-            blur_sigma_px=scenario.vision_blur_px,
-            side_m=scenario.target_side_m,
-            estimate_depth=scenario.depth_estimated,
-            T_cam_target_prior=T_cam_target_desired,
-            occluder_iteration=None if occluder_at is None else round(occluder_at / scenario.dt_s),
-            supersample=_supersample(scenario),
+        source, s_star, Z_star, camera = _rendered_source(
+            scenario, kin, sim, corners, T_world_target, T_cam_target_goal, s_star, Z_star, q_start, extra_metrics
         )
-    plant = ArmPlant(kin, q_start, T_world_target, source, mode=scenario.robot_mode, sim=sim)
-    return _servo_loop(
-        scenario,
-        plant,
+    plant = ArmPlant(kin, q_start, T_world_target, source, corners, camera, mode=scenario.robot.mode, sim=sim)
+    tasks = secondary_tasks(scenario, kin.q_min, kin.q_max)
+    return _servo_loop(scenario, plant, s_star, Z_star, tasks, extra_metrics)
+
+
+def _rendered_source(
+    scenario: Scenario,
+    kin: ArmKinematics,
+    sim: MujocoArm,
+    corners: np.ndarray,
+    T_world_target: np.ndarray,
+    T_cam_target_goal: np.ndarray,
+    s_star: np.ndarray,
+    Z_star: np.ndarray,
+    q_start: np.ndarray,
+    extra_metrics: dict[str, float],
+) -> tuple[FeatureSourceContract, np.ndarray, np.ndarray, PinholeCamera]:
+    """Features from the rendered wrist image; with a taught s* (and its Z*) when the scenario asks for it."""
+    from vsredund.vision.camera import PinholeCamera
+    from vsredund.vision.rendered import RenderedFeatures
+
+    cam = scenario.camera
+    camera = PinholeCamera(cam.width_px, cam.height_px, cam.fovy_deg)
+    T_cam_target_desired = T_cam_target_goal  # the IPPE prior of the first estimated pose
+    if scenario.vision.desired is DesiredSource.TAUGHT:
+        s_star, Z_star, T_cam_target_desired = _taught_desired(
+            scenario, kin, sim, camera, T_world_target, T_cam_target_goal, s_star, q_start, extra_metrics
+        )
+    vision = scenario.vision
+    occluder_at = vision.occluder_at_s
+    source = RenderedFeatures(
+        sim,
+        camera,
+        corners,
         s_star,
-        Z_star,
-        secondary_tasks(scenario, kin.q_min, kin.q_max),
-        joint_names=kin.joint_names,
-        q_min=kin.q_min,
-        q_max=kin.q_max,
-        qdot_max=kin.qdot_max,
-        extras=extras,
+        sync_joints=scenario.robot.mode is RobotMode.KINEMATIC,
+        noise_std_grey=vision.noise_px_std,
+        blur_sigma_px=vision.blur_px,
+        side_m=scenario.target.side_m,
+        estimate_depth=scenario.controller.depth is DepthChoice.ESTIMATED,
+        T_cam_target_prior=T_cam_target_desired,
+        occluder_iteration=None if occluder_at is None else round(occluder_at / scenario.dt_s),
+        supersample=_supersample(scenario),
     )
+    return source, s_star, Z_star, camera

@@ -73,8 +73,8 @@ from typing import Any
 
 import numpy as np
 
+from vsredund.config import FeatureSource, Scenario, load_scenario, resolve_scenario, scenario_paths
 from vsredund.errors import VsredundError
-from vsredund.scenario import Scenario, load_scenario, resolve_scenario, scenario_paths
 
 DETERMINISTIC, RENDERED = "deterministic", "rendered"
 SPEC_KEYS = ("equals", "value", "abs", "rel", "min", "max", "ignore", "note")
@@ -98,8 +98,7 @@ def golden_dir() -> Path:
 
 def scenario_kind(scenario: Scenario, metrics: dict[str, Any] | None = None) -> str:
     """ "rendered" when features come from rendered images, else "deterministic" (free camera, kinematic arm)."""
-    vision = scenario.tables.get("vision", {})
-    if isinstance(vision, dict) and vision.get("features") == "rendered":
+    if scenario.features is FeatureSource.RENDERED:
         return RENDERED
     if metrics is not None and any(k.split(".")[0] in RENDERED_METRIC_KEYS for k in metrics):
         return RENDERED

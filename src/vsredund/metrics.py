@@ -41,15 +41,17 @@ def compute_metrics(traj: Trajectory) -> dict[str, Any]:
         "stop_reason": traj.stop_reason,
         "events": list(traj.events),
     }
-    if traj.q_min is not None and traj.q_max is not None and rows:
-        n = traj.q_min.shape[0]
-        q = traj.block("q_", n, start=1)
+    joints, rho = traj.joints, traj.band_rho
+    if rho is not None:
+        m["joint_limit_rho"] = rho  # the activation band the band metrics use
+    if joints is not None and rows:
+        q_min, q_max = joints.q_min_rad, joints.q_max_rad
+        q = traj.block("q_", q_min.shape[0], start=1)
         # smallest distance of any joint to either of its position limits over the run [rad]
-        m["min_joint_margin"] = joint_margin(q, traj.q_min, traj.q_max)
-        rho = traj.extras.get("joint_limit_rho")  # set by build_arm_loop when the scenario has [joint_limits]
+        m["min_joint_margin"] = joint_margin(q, q_min, q_max)
         if rho is not None:
             # iterations in which any joint is inside its activation band (the avoidance tasks' thresholds)
-            band = band_occupancy(q, traj.q_min, traj.q_max, float(rho))  # type: ignore[arg-type]
+            band = band_occupancy(q, q_min, q_max, rho)
             m["band_iterations"] = int(np.count_nonzero(band.any(axis=1)))
-    m.update(traj.extras)
+    m.update(traj.extra_metrics)
     return m

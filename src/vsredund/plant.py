@@ -1,27 +1,48 @@
 """The contract between the servo loop and a plant, so that free camera and arms share one loop.
 
-A plant owns its simulator state; the loop only sees plain arrays. ``measure`` returns what a camera
-and the robot's encoders give this iteration; ``apply`` sends a joint velocity for one period. Either
-raises :class:`ServoStop` when the run cannot continue safely (target lost or behind the camera, a
-joint limit about to be crossed, …): the loop then sends nothing more, calls the plant's optional
-``halt()`` (command zero velocity to the low-level controller), and records the reason.
+A plant owns its simulator state; the loop and its observers only see plain values: ``info()`` once (what
+the plant is: joints and limits, the target, the camera, link geometry), ``measure()`` every iteration (what
+a camera and the robot's encoders give, with the true poses for recorders), ``apply()`` a joint velocity for
+one period, ``halt()`` on a safe stop (zero velocity to the low-level controller) and ``report()`` at the end
+(plant-specific metrics and events). ``measure``/``apply`` raise :class:`vsredund.errors.ServoStop` when the
+run cannot continue safely (target lost or behind the camera, a joint limit about to be crossed, ...).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Protocol
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
+
+if TYPE_CHECKING:  # a type only: the contract does not depend on the vision layer at run time
+    from vsredund.vision.camera import PinholeCamera
+
+__all__ = [
+    "Applied",
+    "JointInfo",
+    "LinkGeometry",
+    "LinkMesh",
+    "Measurement",
+    "Plant",
+    "PlantInfo",
+    "PlantReport",
+    "saturation_scale",
+]
 
 
 @dataclass(frozen=True)
 class Measurement:
     s: NDArray[np.float64]  # features, normalised image coordinates (2N)
     Z: NDArray[np.float64]  # depths used for the interaction matrix (N, m)
-    q: NDArray[np.float64] | None  # joint positions (rad); None for the free camera
-    J_cam: NDArray[np.float64] | None  # 6×n camera Jacobian in the camera frame; None for the free camera
+    T_cam_target: NDArray[np.float64]  # true target pose in the camera frame (4×4), for recorders and truth
+    q: NDArray[np.float64] | None = None  # joint positions (rad); None for the free camera
+    J_cam: NDArray[np.float64] | None = None  # 6×n camera Jacobian in the camera frame; None: free camera
+    # T_world_cam (4×4): None where the plant's world *is* the target frame (the free camera), so that
+    # T_world_cam = T_cam_target⁻¹ is only computed by an observer that wants it
+    T_world_cam: NDArray[np.float64] | None = None
     image: NDArray[np.uint8] | None = None  # the camera frame the features came from, when rendered
     corners_px: NDArray[np.float64] | None = None  # detected corners (4×2 px), when rendered
 
@@ -33,12 +54,67 @@ class Applied:
     scale: float  # saturation factor applied to the whole command (1 when not saturated)
 
 
-class Plant(Protocol):
+@dataclass(frozen=True)
+class JointInfo:
+    names: tuple[str, ...]
+    q_min_rad: NDArray[np.float64]
+    q_max_rad: NDArray[np.float64]
+    qdot_max_rad_s: NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class LinkMesh:
+    """One triangle mesh of a robot link, for 3-D views."""
+
+    link: str  # URDF link name
+    vertices: NDArray[np.float64]  # V×3 [m], geom frame
+    faces: NDArray[np.int64]  # F×3 vertex indices, counter-clockwise seen from outside
+    T_link_mesh: NDArray[np.float64]  # 4×4 geom pose in the link frame
+    rgb: tuple[int, int, int]  # 0–255
+
+
+class LinkGeometry(Protocol):
+    """The robot's links for 3-D views: meshes once, link poses per configuration."""
+
+    def meshes(self) -> Sequence[LinkMesh]: ...
+
+    def poses(self, q: NDArray[np.float64]) -> Mapping[str, NDArray[np.float64]]:
+        """T_world_link (4×4) of every link that has a mesh, at joint positions q."""
+        ...
+
+
+@dataclass(frozen=True)
+class PlantInfo:
+    """What a plant is, for the loop's recorders (asked once, before the run)."""
+
     n_dof: int
+    corners_target_m: NDArray[np.float64]  # N×3 target points in the target frame
+    T_world_target: NDArray[np.float64]  # 4×4; the identity for the free camera (its world is the target frame)
+    camera: PinholeCamera | None = None  # the wrist camera's intrinsics where the plant has one (arms)
+    joints: JointInfo | None = None  # None for the free camera
+    links: LinkGeometry | None = None  # None where the plant has no link geometry
+
+
+@dataclass(frozen=True)
+class PlantReport:
+    """Plant-specific results at the end of a run: extra metrics (metrics.json keys) and events."""
+
+    metrics: Mapping[str, float | int] = field(default_factory=dict)
+    events: tuple[str, ...] = ()
+
+
+class Plant(Protocol):
+    def info(self) -> PlantInfo: ...
 
     def measure(self) -> Measurement: ...
 
     def apply(self, qdot: NDArray[np.float64], dt_s: float) -> Applied: ...
+
+    def halt(self) -> None:
+        """Command zero velocity to the low-level controller (a safe stop); a no-op where there is none."""
+        ...
+
+    def report(self) -> PlantReport: ...
 
 
 def saturation_scale(

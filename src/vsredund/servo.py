@@ -1,31 +1,85 @@
-"""The closed loop: plant → measure → features → J_e → control law + P·g → plant, one row per iteration.
+"""The closed loop: plant → measure → feature task (e, L_s) → J_e → control law + P·Σg → plant.
 
-Iteration k: measure s at the current state, compute the command, log row k; if ‖e‖ < tolerance stop
-without applying it (converged); otherwise apply it for dt and go on. Any :class:`ServoStop` from the
-plant, a non-finite command or a diverging error stops the run safely: nothing more is sent, and the
-reason is recorded (the run's outputs are still written by the caller).
+Iteration k (:meth:`ServoLoop.step`): measure at the current state, compute the command; if ‖e‖ < tolerance
+stop without applying it (converged); otherwise apply it for dt and go on. A :class:`ServoStop` from the
+plant, a non-finite command or a diverging error stops the run safely: nothing more is sent, the plant is
+halted and the reason recorded. :meth:`ServoLoop.run` drives the steps, hands each :class:`Iteration` to the
+trajectory recorder (columns by name) and to the observers, and returns the :class:`Trajectory`.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
+from enum import Enum
 from typing import Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
-from vsredund.control.controller import ControlStep, RedundancyController
+from vsredund.control.controller import ControlStep
+from vsredund.control.secondary import SecondaryTask
 from vsredund.errors import ServoStop
-from vsredund.plant import Measurement, Plant
-from vsredund.trajectory import Trajectory, TrajectoryRecorder, column_names
-from vsredund.vision.features import DepthMode, feature_jacobian, interaction_matrix
+from vsredund.plant import Applied, Measurement, Plant, PlantInfo
+from vsredund.trajectory import Trajectory, TrajectoryRecorder
+from vsredund.vision.tasks import FeatureTask
+
+__all__ = ["Controller", "Iteration", "Outcome", "ServoLoop", "ServoObserver", "Stopped"]
+
+
+class Controller(Protocol):
+    """What the loop asks of a controller (:class:`vsredund.control.RedundancyController` is one): the
+    command for error e and task Jacobian J = L_s·J_cam, with every intermediate quantity in the step."""
+
+    tasks: Sequence[SecondaryTask]
+
+    def compute(
+        self,
+        e: NDArray[np.float64],
+        J: NDArray[np.float64],
+        q: NDArray[np.float64] | None = None,
+        J_cam: NDArray[np.float64] | None = None,
+    ) -> ControlStep: ...
+
+
+class Outcome(Enum):
+    CONTINUE = "continue"  # the command was applied
+    CONVERGED = "converged"  # ‖e‖ < tolerance: nothing applied, the run ends
+    STOPPED = "stopped"  # a safe stop (diverged, non-finite command, the plant refused): nothing applied
+
+
+@dataclass(frozen=True)
+class Iteration:
+    """Everything iteration k produced; the recorder maps its fields to trajectory.csv columns."""
+
+    k: int
+    time_s: float
+    measurement: Measurement
+    error: NDArray[np.float64]  # e = s − s*
+    step: ControlStep
+    outcome: Outcome
+    # camera twists (total, main, secondary; m/s, rad/s) commanded (converged) or applied (continue), the
+    # parts carrying the saturation factor; None when nothing would move (a stop)
+    twists: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]] | None
+    applied: Applied | None  # what the plant did, when the command was applied
+    stop_reason: str | None = None
+
+
+@dataclass(frozen=True)
+class Stopped:
+    """Iteration k could not even measure (target lost, ...): no row."""
+
+    k: int
+    stop_reason: str
 
 
 class ServoObserver(Protocol):
-    """Watches a run from the edge (Rerun, progress bars). Called once per iteration after the row is
-    complete; `row` is a view into the trajectory (columns as :func:`column_names`), valid only during the call."""
+    """Watches a run from the edge (Rerun, progress). ``row`` is the iteration's trajectory row (columns as
+    the trajectory's), valid only during the call."""
 
-    def on_iteration(self, k: int, measurement: Measurement, step: ControlStep, row: NDArray[np.float64]) -> None: ...
+    def on_start(self, info: PlantInfo, columns: Sequence[str]) -> None: ...
+
+    def on_iteration(self, it: Iteration, row: NDArray[np.float64]) -> None: ...
 
     def on_finish(self, trajectory: Trajectory) -> None: ...
 
@@ -33,168 +87,115 @@ class ServoObserver(Protocol):
 @dataclass
 class ServoLoop:
     plant: Plant
-    controller: RedundancyController
-    s_star: NDArray[np.float64]  # desired features (2N)
-    Z_star: NDArray[np.float64]  # desired depths (N, m), for the "desired" and "mean" interaction matrices
-    depth_mode: DepthMode
+    controller: Controller
+    task: FeatureTask
     dt_s: float
     max_iterations: int
     tolerance: float  # converged once ‖e‖ < tolerance
     divergence_factor: float = 50.0  # stop as diverged once ‖e‖ > factor × max(‖e_0‖, 1e-3)
-    joint_names: tuple[str, ...] | None = None
-    q_min: NDArray[np.float64] | None = None
-    q_max: NDArray[np.float64] | None = None
-    qdot_max: NDArray[np.float64] | None = None
-    observer: ServoObserver | None = None
-    extras: dict[str, object] = field(default_factory=dict)  # run-level facts for the metrics (e.g. ρ)
+    observers: list[ServoObserver] = field(default_factory=list)
+    band_rho: float | None = None  # the joint-limit activation band, for the band metrics
+    extra_metrics: dict[str, float] = field(default_factory=dict)  # run-level facts (e.g. taught_error_px)
+
+    def __post_init__(self) -> None:
+        self._divergence_bound = np.inf
+
+    def step(self, k: int) -> Iteration | Stopped:
+        """One iteration: measure, compute, then apply — or stop, recording why."""
+        plant = self.plant
+        try:
+            m = plant.measure()
+        except ServoStop as stop:
+            return Stopped(k, f"{stop.reason} at iteration {k}")
+        L = self.task.compute_jacobian(m)
+        J = L if m.J_cam is None else L @ m.J_cam
+        e = self.task.compute_error(m)
+        step = self.controller.compute(e, J, m.q, m.J_cam)
+        if k == 0:
+            self._divergence_bound = self.divergence_factor * max(step.error_norm, 1e-3)
+        time_s = k * self.dt_s
+
+        if not np.all(np.isfinite(step.qdot)):
+            reason = f"non-finite command at iteration {k}"
+        elif step.error_norm < self.tolerance:
+            twist = step.qdot if m.J_cam is None else m.J_cam @ step.qdot
+            twists = _twists(twist, step, m.J_cam, 1.0)
+            return Iteration(k, time_s, m, e, step, Outcome.CONVERGED, twists, None)
+        elif step.error_norm > self._divergence_bound:
+            reason = f"diverged at iteration {k} (‖e‖ = {step.error_norm:.3g})"
+        else:
+            try:
+                applied = plant.apply(step.qdot, self.dt_s)
+            except ServoStop as stop:
+                reason = f"{stop.reason} at iteration {k}"
+            else:
+                twists = _twists(applied.twist_cam, step, m.J_cam, applied.scale)
+                return Iteration(k, time_s, m, e, step, Outcome.CONTINUE, twists, applied)
+        return Iteration(k, time_s, m, e, step, Outcome.STOPPED, None, None, reason)
 
     def run(self) -> Trajectory:
-        plant, controller = self.plant, self.controller
-        k_features = self.s_star.shape[0]
-        n = plant.n_dof
-        is_arm = self.joint_names is not None
-        columns = column_names(k_features, n if is_arm else None)
-        rec = TrajectoryRecorder(columns, self.max_iterations)
-        # Column slots resolved once: the loop writes by integer index only.
-        c_scalar = rec.slot("iteration")
-        slots = (rec.slot("vx"), rec.slot("main_vx"), rec.slot("sec_vx"))
-        c_e, c_s = rec.slot("e0"), rec.slot("s0")
-        c_sat = rec.slot("saturation_scale")
-        c_q = rec.slot("q_1") if is_arm else 0
-        c_qdot = rec.slot("qdot_1") if is_arm else 0
-        L_star = interaction_matrix(self.s_star, self.Z_star)
-        has_secondary = bool(controller.tasks)
-
-        events: list[str] = []
+        info = self.plant.info()
+        n_features = self.task.s_star.shape[0]
+        rec = TrajectoryRecorder(n_features, info.joints, self.max_iterations)
+        for observer in self.observers:
+            observer.on_start(info, rec.columns)
         stop_reason: str | None = None
         converged = False
         fallback_count, fallback_first = 0, -1
-        divergence_bound = np.inf
-
         for k in range(self.max_iterations):
-            try:
-                m = plant.measure()
-            except ServoStop as stop:
-                stop_reason = f"{stop.reason} at iteration {k}"
+            it = self.step(k)
+            if isinstance(it, Stopped):
+                stop_reason = it.stop_reason
                 break
-            L = feature_jacobian(self.depth_mode, m.s, m.Z, L_star)
-            J = L if m.J_cam is None else L @ m.J_cam
-            e = m.s - self.s_star
-            step = controller.compute(e, J, m.q, m.J_cam)
-            if step.degenerate:
+            if it.step.degenerate:
                 fallback_count += 1
                 if fallback_first < 0:
                     fallback_first = k
-            if k == 0:
-                divergence_bound = self.divergence_factor * max(step.error_norm, 1e-3)
-
-            row = rec.row()
-            row[c_scalar : c_scalar + 10] = (
-                k,
-                k * self.dt_s,
-                step.error_norm,
-                step.switch_weight,
-                step.law_weight,
-                step.projector_weight,
-                step.gain,
-                float(step.degenerate),
-                _secondary_ratio(step.qdot_secondary, step.g),
-                1.0,
-            )
-            row[c_e : c_e + k_features] = e
-            row[c_s : c_s + k_features] = m.s
-            if is_arm and m.q is not None:
-                row[c_q : c_q + n] = m.q
-
-            stop_here = True
-            if not np.all(np.isfinite(step.qdot)):
-                stop_reason = f"non-finite command at iteration {k}"
-                row[c_sat] = 0.0  # nothing was applied
-            elif step.error_norm < self.tolerance:
-                converged = True
-                twist = step.qdot if m.J_cam is None else m.J_cam @ step.qdot
-                _log_twists(row, slots, twist, step.qdot_main, step.qdot_secondary, m.J_cam, 1.0)
-            elif step.error_norm > divergence_bound:
-                stop_reason = f"diverged at iteration {k} (‖e‖ = {step.error_norm:.3g})"
-                row[c_sat] = 0.0
-            else:
-                try:
-                    applied = plant.apply(step.qdot, self.dt_s)
-                except ServoStop as stop:
-                    stop_reason = f"{stop.reason} at iteration {k}"
-                    row[c_sat] = 0.0
-                else:
-                    stop_here = False
-                    row[c_sat] = applied.scale
-                    _log_twists(
-                        row, slots, applied.twist_cam, step.qdot_main, step.qdot_secondary, m.J_cam, applied.scale
-                    )
-                    if is_arm:
-                        row[c_qdot : c_qdot + n] = applied.qdot
-            if self.observer is not None:
-                self.observer.on_iteration(k, m, step, row)
-            if stop_here:
+            row = rec.record(it)
+            for observer in self.observers:
+                observer.on_iteration(it, row)
+            if it.outcome is not Outcome.CONTINUE:
+                converged = it.outcome is Outcome.CONVERGED
+                stop_reason = it.stop_reason
                 break
 
         if stop_reason is not None:
-            halt = getattr(plant, "halt", None)  # optional: command zero velocity to a real/low-level controller
-            if halt is not None:
-                halt()
+            self.plant.halt()  # zero velocity to the servos: a safe stop must not leave the last command
+        events: list[str] = []
         if fallback_count:
             events.append(
                 f"norm operator singular (e = 0 or e in Ker(J^T)) at {fallback_count} iteration(s), "
                 f"first at {fallback_first}: classical law/projector used there"
             )
-        extras: dict[str, object] = dict(self.extras)
-        report = getattr(plant, "report", None)  # optional: plant-specific metrics and events
-        if report is not None:
-            plant_extras, plant_events = report()
-            extras.update(plant_extras)
-            events.extend(plant_events)
+        report = self.plant.report()
+        events.extend(report.events)
         if stop_reason is not None:
             events.append(f"stopped: {stop_reason}")
         traj = Trajectory(
-            columns=columns,
+            columns=rec.columns,
             data=rec.finish(),
             dt_s=self.dt_s,
-            s_star=self.s_star,
-            has_secondary=has_secondary,
+            s_star=self.task.s_star,
+            has_secondary=bool(self.controller.tasks),
             converged=converged,
             stop_reason=stop_reason,
             events=events,
-            q_min=self.q_min,
-            q_max=self.q_max,
-            qdot_max=self.qdot_max,
-            extras=extras,
+            joints=info.joints,
+            band_rho=self.band_rho,
+            extra_metrics={**self.extra_metrics, **report.metrics},
         )
-        if self.observer is not None:
-            self.observer.on_finish(traj)
+        for observer in self.observers:
+            observer.on_finish(traj)
         return traj
 
 
-def _log_twists(
-    row: NDArray[np.float64],
-    slots: tuple[int, int, int],
+def _twists(
     twist_total: NDArray[np.float64],
-    qdot_main: NDArray[np.float64],
-    qdot_secondary: NDArray[np.float64],
+    step: ControlStep,
     J_cam: NDArray[np.float64] | None,
     scale: float,
-) -> None:
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """Total, main and secondary camera twists of the iteration; the parts carry the saturation factor."""
-    c_twist, c_main, c_sec = slots
-    row[c_twist : c_twist + 6] = twist_total
     if J_cam is None:
-        row[c_main : c_main + 6] = scale * qdot_main
-        row[c_sec : c_sec + 6] = scale * qdot_secondary
-    else:
-        row[c_main : c_main + 6] = scale * (J_cam @ qdot_main)
-        row[c_sec : c_sec + 6] = scale * (J_cam @ qdot_secondary)
-
-
-def _secondary_ratio(qdot_secondary: NDArray[np.float64], g: NDArray[np.float64] | None) -> float:
-    """‖P g‖ / ‖g‖: how much of the secondary motion survives the projector (0 without g)."""
-    if g is None:
-        return 0.0
-    g_norm = float(np.linalg.norm(g))
-    return float(np.linalg.norm(qdot_secondary)) / g_norm if g_norm > 0.0 else 0.0
+        return twist_total, scale * step.qdot_main, scale * step.qdot_secondary
+    return twist_total, scale * (J_cam @ step.qdot_main), scale * (J_cam @ step.qdot_secondary)

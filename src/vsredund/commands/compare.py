@@ -51,8 +51,8 @@ def comparison_table(results: list[tuple[str, dict[str, Any]]]) -> str:
 
 def _cmd_compare(args: argparse.Namespace) -> int:
     from vsredund.build import build_loop
+    from vsredund.config import load_scenario, resolve_scenario
     from vsredund.metrics import compute_metrics
-    from vsredund.scenario import load_scenario, resolve_scenario
 
     scenarios = [load_scenario(resolve_scenario(s)) for s in args.scenarios]  # all validated before any run
     runs, results = [], []

@@ -16,7 +16,7 @@ ORDER = 20
 
 def _cmd_figure(args: argparse.Namespace) -> int:
     from vsredund.build import build_loop
-    from vsredund.scenario import load_scenario, resolve_scenario
+    from vsredund.config import load_scenario, resolve_scenario
 
     out: Path = args.out
     if out.suffix.lower() not in (".png", ".pdf", ".svg"):

@@ -11,24 +11,25 @@ ORDER = 10
 
 
 def _cmd_render(args: argparse.Namespace) -> int:
-    from vsredund.build import build_loop
-    from vsredund.scenario import load_scenario, resolve_scenario
+    from vsredund.build import arm_start
+    from vsredund.config import load_scenario, resolve_scenario
 
     scenario = load_scenario(resolve_scenario(args.scenario))
-    if scenario.plant == "free-camera":
+    if not scenario.plant.is_arm:
         print(f"vsredund: error: {scenario.name} is a free-camera scenario: there is no scene to render")
         return EXIT_USAGE
     from vsredund.sim.mujoco_arm import render_views
 
-    plant = build_loop(scenario).plant  # solves the start configuration exactly as `run` does
+    _, q_start, T_world_target = arm_start(scenario)  # the start configuration exactly as `run` solves it
+    cam = scenario.camera
     paths = render_views(
-        scenario.plant,
-        plant.q,  # type: ignore[attr-defined]
-        plant.T_world_target,  # type: ignore[attr-defined]
-        scenario.target_side_m,
-        scenario.fovy_deg,
-        scenario.width_px,
-        scenario.height_px,
+        scenario.plant.value,
+        q_start,
+        T_world_target,
+        scenario.target.side_m,
+        cam.fovy_deg,
+        cam.width_px,
+        cam.height_px,
         args.out,
         pretty=args.pretty,
     )

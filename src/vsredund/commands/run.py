@@ -13,7 +13,7 @@ ORDER = 0
 
 
 def _cmd_list(args: argparse.Namespace) -> int:
-    from vsredund.scenario import load_scenario, scenario_paths
+    from vsredund.config import load_scenario, scenario_paths
 
     paths = scenario_paths()
     width = max((len(n) for n in paths), default=0)
@@ -24,26 +24,21 @@ def _cmd_list(args: argparse.Namespace) -> int:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from vsredund.build import build_loop
-    from vsredund.metrics import compute_metrics
-    from vsredund.scenario import load_scenario, resolve_scenario
+    from vsredund.api import Status, load, run
 
     if args.plot and args.out is None:
         print("vsredund: error: --plot needs --out DIR", file=sys.stderr)
         return EXIT_USAGE
-    scenario = load_scenario(resolve_scenario(args.scenario))
-    loop = build_loop(scenario)
-    recording = None
+    scenario = load(args.scenario)
+    observers = []
     if args.rerun is not None or args.spawn or args.connect is not None:
         from vsredund.record.rerun_log import RerunObserver
 
-        recording = RerunObserver.for_run(scenario, loop, rrd_path=args.rerun, spawn=args.spawn, connect=args.connect)
-        loop.observer = recording
+        observers.append(RerunObserver.for_run(scenario, rrd_path=args.rerun, spawn=args.spawn, connect=args.connect))
     t0 = time.perf_counter()
-    traj = loop.run()
+    result = run(scenario, observers=observers)
     elapsed = time.perf_counter() - t0
-    metrics = compute_metrics(traj)
-    status = "converged" if traj.converged else ("stopped" if traj.stop_reason else "not converged")
+    traj, metrics, status = result.trajectory, result.metrics, result.status.value
     print(
         f"{scenario.name}: {status} after {metrics['iterations']} iterations "
         f"(final ||e|| = {_fmt(metrics['final_error_norm'])}, "
@@ -53,9 +48,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     for event in metrics["events"]:
         print(f"  event: {event}")
     if args.out is not None:
-        from vsredund.record.files import write_run
-
-        written = write_run(args.out, traj, metrics)
+        written = result.write(args.out)
         if args.plot:
             from vsredund.record.plots import plot_run
 
@@ -64,7 +57,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
             print(f"  wrote {path}")
     if args.rerun is not None:
         print(f"  wrote {args.rerun} (open it with: vsredund replay {args.rerun})")
-    return EXIT_OK if traj.converged else EXIT_FAILED
+    return EXIT_OK if result.status is Status.CONVERGED else EXIT_FAILED
 
 
 def _fmt(value: float | None) -> str:

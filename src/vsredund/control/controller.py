@@ -10,15 +10,15 @@ returns every intermediate quantity so that the loop can log it and tests can ch
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from enum import StrEnum
 
 import numpy as np
 from numpy.typing import NDArray
 
-from vsredund.control.gains import GainSchedule, scheduled_gain
+from vsredund.config.enums import Law, Projector
+from vsredund.config.sections import ControllerConfig
+from vsredund.control.gains import scheduled_gain
 from vsredund.control.laws import blend_law, classic_law, norm_law_from
 from vsredund.control.linalg import as_matrix, as_vector, pinv
 from vsredund.control.projectors import (
@@ -28,37 +28,7 @@ from vsredund.control.projectors import (
     switched_projector,
 )
 from vsredund.control.secondary import SecondaryTask, TaskContext, combined_velocity
-from vsredund.control.switching import check_thresholds, switch_weight
-
-
-class Law(StrEnum):
-    CLASSIC = "classic"  # q̇_e, eq 2
-    NORM = "norm"  # q̇_‖e‖, eq 10
-    BLEND = "blend"  # q̇_λ, eq 27
-
-
-class Projector(StrEnum):
-    CLASSIC = "classic"  # P_e, eq 2
-    NORM = "norm"  # P_‖e‖, eq 9
-    SWITCHED = "switched"  # P_λ, eq 24
-
-
-@dataclass(frozen=True)
-class ControllerConfig:
-    law: Law = Law.CLASSIC
-    projector: Projector = Projector.SWITCHED
-    gain: float = 0.5  # λ, or λ0 for the error-norm and β schedules [1/s]
-    gain_schedule: GainSchedule = GainSchedule.CONSTANT
-    e0: float = 0.1  # end of the switching interval of eq 25 (λ̄ = 0 below)
-    e1: float = 0.3  # start of the switching interval of eq 25 (λ̄ = 1 above)
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "law", Law(self.law))
-        object.__setattr__(self, "projector", Projector(self.projector))
-        object.__setattr__(self, "gain_schedule", GainSchedule(self.gain_schedule))
-        if not (math.isfinite(self.gain) and self.gain > 0.0):
-            raise ValueError(f"gain must be a positive finite number, got {self.gain}")
-        check_thresholds(self.e0, self.e1)
+from vsredund.control.switching import switch_weight
 
 
 @dataclass(frozen=True)

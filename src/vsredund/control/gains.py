@@ -2,15 +2,8 @@
 
 from __future__ import annotations
 
-from enum import StrEnum
-
+from vsredund.config.enums import GainSchedule
 from vsredund.control.switching import adaptive_gain_factor
-
-
-class GainSchedule(StrEnum):
-    CONSTANT = "constant"  # λ = λ0
-    ERROR_NORM = "error-norm"  # λ = λ0‖e‖: slows the main task, very slow near 0 (Fig. 2d)
-    BETA = "beta"  # λ = λ0 β(‖e‖), eq 30: ‖e‖-scaled while P_‖e‖ acts, λ0 after the switch
 
 
 def scheduled_gain(schedule: GainSchedule, gain0: float, error_norm: float, weight: float) -> float:

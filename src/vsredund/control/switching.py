@@ -5,16 +5,6 @@ from __future__ import annotations
 import math
 
 
-def check_thresholds(e0: float, e1: float) -> None:
-    """e0 < e1, both finite and e0 ≥ 0: eq 25 is undefined otherwise."""
-    if not (math.isfinite(e0) and math.isfinite(e1)):
-        raise ValueError(f"e0 and e1 must be finite, got e0={e0}, e1={e1}")
-    if e0 < 0.0:
-        raise ValueError(f"e0 must be >= 0, got {e0}")
-    if not e0 < e1:
-        raise ValueError(f"e0 must be < e1, got e0={e0}, e1={e1}")
-
-
 def sigmoid(error_norm: float, e0: float, e1: float) -> float:
     """λ(‖e‖) = 1 / (1 + exp(−12 (‖e‖ − e0)/(e1 − e0) + 6))   (eq 26): λ(e0) ≈ 0.0025, λ(e1) ≈ 0.9975."""
     return 1.0 / (1.0 + math.exp(-12.0 * (error_norm - e0) / (e1 - e0) + 6.0))

@@ -1,8 +1,8 @@
 """Joint positions against their limits, one panel per run (matplotlib, Agg backend), for `vsredund compare`.
 
 Each joint is normalised to (q − q_min)/(q_max − q_min) ∈ [0, 1], so joints of different ranges share an
-axis; the activation bands [0, ρ] and [1 − ρ, 1] of the run's ``[joint_limits]`` task (ρ from the run's
-extras, else 0.1, ViSP's default) are shaded, and the limits 0 and 1 drawn as lines."""
+axis; the activation bands [0, ρ] and [1 − ρ, 1] of the run's ``[joint_limits]`` task (ρ of the run's
+trajectory, else 0.1, ViSP's default) are shaded, and the limits 0 and 1 drawn as lines."""
 
 from __future__ import annotations
 
@@ -25,14 +25,15 @@ def plot_joint_limits(runs: Sequence[tuple[str, Trajectory]], path: Path) -> Pat
     for ax, (name, traj) in zip(axes[0], runs, strict=True):
         ax.set_title(name, fontsize=8)
         ax.set_xlabel("time [s]", fontsize=7)
-        if traj.q_min is None or traj.q_max is None or len(traj) == 0:
+        if traj.joints is None or len(traj) == 0:
             ax.text(0.5, 0.5, "no joints", ha="center", va="center", transform=ax.transAxes)
             continue
-        n = traj.q_min.shape[0]
+        q_min, q_max = traj.joints.q_min_rad, traj.joints.q_max_rad
+        n = q_min.shape[0]
         q = traj.block("q_", n, start=1)
-        x = (q - traj.q_min) / (traj.q_max - traj.q_min)
+        x = (q - q_min) / (q_max - q_min)
         t = traj.column("time")
-        rho = float(traj.extras.get("joint_limit_rho", DEFAULT_RHO))  # type: ignore[arg-type]
+        rho = DEFAULT_RHO if traj.band_rho is None else traj.band_rho
         ax.axhspan(0.0, rho, color="tab:red", alpha=0.12, lw=0)
         ax.axhspan(1.0 - rho, 1.0, color="tab:red", alpha=0.12, lw=0)
         ax.axhline(0.0, color="k", lw=0.8)

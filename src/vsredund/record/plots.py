@@ -31,7 +31,7 @@ def _plot_twist(ax: plt.Axes, t: np.ndarray, twist: np.ndarray, title: str) -> N
 
 def plot_run(runs: Sequence[tuple[str, Trajectory]], path: Path) -> Path:
     """Write a figure with one column per (name, trajectory); returns the path written."""
-    has_arm = any(traj.q_min is not None for _, traj in runs)
+    has_arm = any(traj.joints is not None for _, traj in runs)
     n_rows = 7 if has_arm else 6
     n_cols = len(runs)
     fig, axes = plt.subplots(n_rows, n_cols, figsize=(3.4 * n_cols, 2.0 * n_rows), squeeze=False)
@@ -59,17 +59,18 @@ def plot_run(runs: Sequence[tuple[str, Trajectory]], path: Path) -> Path:
         _plot_twist(ax[4], t, traj.twist("main_"), "main task")
         _plot_twist(ax[5], t, traj.twist("sec_"), "secondary task (P g)")
         if has_arm:
-            if traj.q_min is not None and traj.q_max is not None:
-                n = traj.q_min.shape[0]
+            if traj.joints is not None:
+                q_min, q_max = traj.joints.q_min_rad, traj.joints.q_max_rad
+                n = q_min.shape[0]
                 q = traj.block("q_", n, start=1)
-                span = traj.q_max - traj.q_min
-                ax[6].plot(t, (q - traj.q_min) / span, lw=0.8)
+                span = q_max - q_min
+                ax[6].plot(t, (q - q_min) / span, lw=0.8)
                 ax[6].axhline(0.0, color="k", lw=0.8)
                 ax[6].axhline(1.0, color="k", lw=0.8)
                 ax[6].set_title("joint positions, 0 = lower and 1 = upper limit", fontsize=8)
             else:  # a free camera in a figure with arms: no joints to show
                 ax[6].axis("off")
-        ax[5 if has_arm and traj.q_min is None else -1].set_xlabel("iteration", fontsize=8)
+        ax[5 if has_arm and traj.joints is None else -1].set_xlabel("iteration", fontsize=8)
         for a in ax:
             a.tick_params(labelsize=6)
             a.grid(alpha=0.3)

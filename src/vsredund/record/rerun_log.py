@@ -81,10 +81,10 @@ import rerun as rr
 import rerun.blueprint as rrb
 from numpy.typing import NDArray
 
+from vsredund.config import Scenario
 from vsredund.control.controller import ControlStep
 from vsredund.errors import VsredundError
 from vsredund.plant import Measurement
-from vsredund.scenario import Scenario
 from vsredund.servo import ServoLoop
 from vsredund.spatial import inverse
 from vsredund.trajectory import TWIST, Trajectory, column_names

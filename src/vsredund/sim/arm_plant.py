@@ -23,8 +23,9 @@ import numpy as np
 import pinocchio as pin  # the arm's kinematics are Pinocchio's anyway (ArmKinematics); no per-call import
 from numpy.typing import NDArray
 
+from vsredund.config.enums import RobotMode
 from vsredund.errors import ServoStop
-from vsredund.plant import Applied, Measurement
+from vsredund.plant import Applied, JointInfo, LinkMesh, Measurement, PlantInfo, PlantReport
 from vsredund.spatial import inverse
 from vsredund.vision.features import project_points
 from vsredund.vision.source import Features, FeatureSource
@@ -32,6 +33,10 @@ from vsredund.vision.source import Features, FeatureSource
 if TYPE_CHECKING:
     from vsredund.robot.kinematics import ArmKinematics
     from vsredund.sim.mujoco_arm import MujocoArm
+    from vsredund.vision.camera import PinholeCamera
+
+
+__all__ = ["AnalyticFeatures", "ArmLinks", "ArmPlant"]
 
 
 class AnalyticFeatures:
@@ -47,6 +52,48 @@ class AnalyticFeatures:
             raise ServoStop(f"target lost ({exc})") from None
         return Features(s=s, Z=Z)
 
+    def report(self) -> dict[str, float]:
+        return {}
+
+
+class ArmLinks:
+    """The arm's link meshes (from the MuJoCo model) and their poses T_world_link (from Pinocchio)."""
+
+    def __init__(self, kinematics: ArmKinematics, sim: MujocoArm | None) -> None:
+        self.kin = kinematics
+        self.sim = sim
+        # (names, frame ids, a Pinocchio data of their own) of the links with meshes, resolved by meshes()
+        self._frames: tuple[list[str], list[int], Any] | None = None
+
+    def meshes(self) -> list[LinkMesh]:
+        """Read from the MuJoCo model (:mod:`vsredund.sim.link_meshes`): the plant's simulator when there is
+        one, else one built for the purpose and closed. Fixes the links :meth:`poses` reports."""
+        from vsredund.sim.link_meshes import arm_link_meshes  # imports mujoco: only when meshes are wanted
+
+        meshes = arm_link_meshes(self.sim if self.sim is not None else self.kin.description)
+        self._frames = self._resolve(list(dict.fromkeys(mesh.link for mesh in meshes)))
+        return meshes
+
+    def poses(self, q: NDArray[np.float64]) -> dict[str, NDArray[np.float64]]:
+        """T_world_link (4×4) of each link at q, from Pinocchio (the controller's kinematics); a data of its
+        own keeps the measurement's untouched. Every URDF link until :meth:`meshes` has been called."""
+        frames = self._frames
+        if frames is None:
+            body = pin.FrameType.BODY
+            frames = self._frames = self._resolve([f.name for f in self.kin.model.frames if f.type == body])
+        names, ids, data = frames
+        pin.framesForwardKinematics(self.kin.model, data, q)
+        oMf = data.oMf
+        return {name: oMf[i].homogeneous for name, i in zip(names, ids, strict=True)}
+
+    def _resolve(self, names: list[str]) -> tuple[list[str], list[int], Any]:
+        model = self.kin.model
+        ids = [model.getFrameId(name, pin.FrameType.BODY) for name in names]
+        missing = [name for name, i in zip(names, ids, strict=True) if i >= model.nframes]
+        if missing:
+            raise ValueError(f"{self.kin.description.name}: no Pinocchio link frame for {', '.join(missing)}")
+        return names, ids, model.createData()
+
 
 class ArmPlant:
     def __init__(
@@ -55,12 +102,13 @@ class ArmPlant:
         q_start: NDArray[np.float64],
         T_world_target: NDArray[np.float64],
         source: FeatureSource,
-        mode: str = "kinematic",
+        corners_target: NDArray[np.float64],
+        camera: PinholeCamera | None = None,
+        mode: RobotMode = RobotMode.KINEMATIC,
         sim: MujocoArm | None = None,
     ) -> None:
-        if mode not in ("kinematic", "dynamic"):
-            raise ValueError(f"mode must be 'kinematic' or 'dynamic', got {mode!r}")
-        if mode == "dynamic" and sim is None:
+        mode = RobotMode(mode)
+        if mode is RobotMode.DYNAMIC and sim is None:
             raise ValueError("the dynamic mode needs a MujocoArm (sim)")
         self.kin = kinematics
         self.n_dof: int = kinematics.n
@@ -71,21 +119,38 @@ class ArmPlant:
         self.q = np.array(q_start, dtype=np.float64)
         self.q_min, self.q_max, self.qdot_max = kinematics.q_min, kinematics.q_max, kinematics.qdot_max
         self._J_cam = np.zeros((6, self.n_dof))
-        self.T_world_cam = np.eye(4)
         self.velocity_saturated_iterations = 0
-        # (names, frame ids, a Pinocchio data of their own) for link_poses, resolved on first use
-        self._link_frames: tuple[list[str], list[int], Any] | None = None
+        self._info = PlantInfo(
+            n_dof=self.n_dof,
+            corners_target_m=corners_target,
+            T_world_target=self.T_world_target,
+            camera=camera,
+            joints=JointInfo(tuple(kinematics.joint_names), self.q_min, self.q_max, self.qdot_max),
+            links=ArmLinks(kinematics, sim),
+        )
         if sim is not None:
             sim.set_q(self.q)
 
     def measure(self) -> Measurement:
-        q = self.sim.q if self.mode == "dynamic" and self.sim is not None else self.q
+        q = self.sim.q if self.mode is RobotMode.DYNAMIC and self.sim is not None else self.q
         self.q = q
         T_world_cam, J_cam = self.kin.camera_pose_and_jacobian(q)
-        self.T_world_cam = T_world_cam
         self._J_cam = J_cam
-        f = self.source.features(q, inverse(T_world_cam) @ self.T_world_target)
-        return Measurement(s=f.s, Z=f.Z, q=q.copy(), J_cam=J_cam, image=f.image, corners_px=f.corners_px)
+        T_cam_target = inverse(T_world_cam) @ self.T_world_target
+        f = self.source.features(q, T_cam_target)
+        return Measurement(
+            s=f.s,
+            Z=f.Z,
+            T_cam_target=T_cam_target,
+            q=q.copy(),
+            J_cam=J_cam,
+            T_world_cam=T_world_cam,
+            image=f.image,
+            corners_px=f.corners_px,
+        )
+
+    def info(self) -> PlantInfo:
+        return self._info
 
     def apply(self, qdot: NDArray[np.float64], dt_s: float) -> Applied:
         # Joint-velocity limits: one factor for the whole vector keeps the direction of the command.
@@ -97,7 +162,7 @@ class ArmPlant:
             qdot = qdot * scale
         q_next = self.q + qdot * dt_s
         self._check_limits(q_next)
-        if self.mode == "dynamic" and self.sim is not None:
+        if self.mode is RobotMode.DYNAMIC and self.sim is not None:
             result = self.sim.step_dynamic(qdot, dt_s)
             self._check_limits(result.q)
             qdot_applied = result.qdot
@@ -112,55 +177,17 @@ class ArmPlant:
         if self.sim is not None:
             self.sim.command_velocity(np.zeros(self.n_dof))
 
-    def report(self) -> tuple[dict[str, object], list[str]]:
-        """Plant-specific metrics and events at the end of a run (MuJoCo warnings in dynamic mode)."""
+    def report(self) -> PlantReport:
+        """Plant-specific metrics and events at the end of a run (MuJoCo warnings in dynamic mode, the
+        feature source's own metrics, e.g. the detection error of rendered features)."""
         events = []
         if self.sim is not None:
             warnings = self.sim.warning_counts()
             if warnings:
                 events.append("MuJoCo warnings: " + ", ".join(f"{k} x{v}" for k, v in sorted(warnings.items())))
-        extras: dict[str, object] = {"velocity_saturated_iterations": self.velocity_saturated_iterations}
-        source_report = getattr(self.source, "report", None)  # e.g. the detection error of rendered features
-        if source_report is not None:
-            extras.update(source_report())
-        return extras, events
-
-    def link_meshes(self) -> list[tuple[str, NDArray[np.float64], NDArray[np.int64], NDArray[np.float64], object]]:
-        """The links' triangle meshes for 3-D views: ``(link, vertices V×3 m, faces F×3, T_link_mesh, rgb)``.
-
-        Read from the MuJoCo model (:mod:`vsredund.sim.link_meshes`): ``self.sim`` when present, else one
-        built for the purpose and closed. Also fixes the links :meth:`link_poses` reports (those with meshes).
-        """
-        from vsredund.sim.link_meshes import arm_link_meshes  # imports mujoco: only when meshes are wanted
-
-        meshes = arm_link_meshes(self.sim if self.sim is not None else self.kin.description)
-        self._link_frames = self._resolve_link_frames(dict.fromkeys(mesh.link for mesh in meshes))
-        return [tuple(mesh) for mesh in meshes]  # type: ignore[misc]
-
-    def link_poses(self, q: NDArray[np.float64]) -> dict[str, NDArray[np.float64]]:
-        """T_world_link (4×4) of each link at joint positions q, from Pinocchio (the controller's kinematics).
-
-        The links are those of :meth:`link_meshes` once it has been called, else every URDF link; frame ids
-        are resolved once, and a data of its own keeps the measurement's Pinocchio data untouched.
-        """
-        frames = self._link_frames
-        if frames is None:
-            model = self.kin.model
-            body = pin.FrameType.BODY
-            frames = self._link_frames = self._resolve_link_frames([f.name for f in model.frames if f.type == body])
-        names, ids, data = frames
-        pin.framesForwardKinematics(self.kin.model, data, q)
-        oMf = data.oMf
-        return {name: oMf[i].homogeneous for name, i in zip(names, ids, strict=True)}
-
-    def _resolve_link_frames(self, links: object) -> tuple[list[str], list[int], Any]:
-        model = self.kin.model
-        names = [str(name) for name in links]  # type: ignore[attr-defined]
-        ids = [model.getFrameId(name, pin.FrameType.BODY) for name in names]
-        missing = [name for name, i in zip(names, ids, strict=True) if i >= model.nframes]
-        if missing:
-            raise ValueError(f"{self.kin.description.name}: no Pinocchio link frame for {', '.join(missing)}")
-        return names, ids, model.createData()
+        metrics: dict[str, float | int] = {"velocity_saturated_iterations": self.velocity_saturated_iterations}
+        metrics.update(self.source.report())
+        return PlantReport(metrics=metrics, events=tuple(events))
 
     def _check_limits(self, q: NDArray[np.float64]) -> None:
         below = q < self.q_min

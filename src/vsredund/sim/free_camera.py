@@ -2,6 +2,7 @@
 
 The camera moves by the exponential map of the commanded twist held constant over dt (as ViSP's
 vpSimulatorCamera does): T_world_cam ← T_world_cam · exp(v dt), hence T_cam_target ← exp(v dt)⁻¹ · T_cam_target.
+Its world frame is the target's: T_world_target = I.
 """
 
 from __future__ import annotations
@@ -10,9 +11,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vsredund.errors import ServoStop
-from vsredund.plant import Applied, Measurement, saturation_scale
+from vsredund.plant import Applied, Measurement, PlantInfo, PlantReport, saturation_scale
 from vsredund.spatial import exp_se3, inverse
 from vsredund.vision.features import project_points
+
+__all__ = ["FreeCamera"]
 
 
 class FreeCamera:
@@ -30,15 +33,25 @@ class FreeCamera:
         self.max_linear_speed = max_linear_speed
         self.max_angular_speed_rad = max_angular_speed_rad
 
+    def info(self) -> PlantInfo:
+        return PlantInfo(n_dof=self.n_dof, corners_target_m=self.corners_target, T_world_target=np.eye(4))
+
     def measure(self) -> Measurement:
         try:
             s, Z = project_points(self.T_cam_target, self.corners_target)
         except ValueError as exc:
             raise ServoStop(f"target lost ({exc})") from None
-        return Measurement(s=s, Z=Z, q=None, J_cam=None)
+        # apply() replaces self.T_cam_target (never mutates it), so the measurement may keep a reference
+        return Measurement(s=s, Z=Z, T_cam_target=self.T_cam_target)
 
     def apply(self, qdot: NDArray[np.float64], dt_s: float) -> Applied:
         scale = saturation_scale(qdot, self.max_linear_speed, self.max_angular_speed_rad)
         twist = qdot * scale if scale < 1.0 else qdot
         self.T_cam_target = inverse(exp_se3(twist, dt_s)) @ self.T_cam_target
         return Applied(twist_cam=twist, qdot=twist, scale=scale)
+
+    def halt(self) -> None:
+        """Nothing to brake: the ideal camera moves only when a twist is applied."""
+
+    def report(self) -> PlantReport:
+        return PlantReport()

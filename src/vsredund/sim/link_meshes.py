@@ -11,30 +11,18 @@ and re-orientation MuJoCo applies to meshes when compiling. The body frames are 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
+
+from vsredund.plant import LinkMesh
 
 # mujoco through mujoco_arm, which chooses the headless GL backend before mujoco is first imported
 from vsredund.sim.mujoco_arm import ROBOT_PREFIX, MujocoArm, mujoco
 
 if TYPE_CHECKING:
     from vsredund.robot.description import RobotDescription
-
-
-@dataclass(frozen=True)
-class LinkMesh:
-    link: str  # URDF link name (MuJoCo body name without the ``robot/`` prefix)
-    vertices: NDArray[np.float64]  # V×3 [m], geom frame
-    faces: NDArray[np.int64]  # F×3 vertex indices, counter-clockwise seen from outside
-    T_link_mesh: NDArray[np.float64]  # 4×4 geom pose in the link frame
-    rgb: tuple[int, int, int]  # 0–255, the geom's colour
-
-    def __iter__(self):  # type: ignore[no-untyped-def]
-        """Unpacks as the tuple RerunObserver expects: (link, vertices, faces, T_link_mesh, rgb)."""
-        return iter((self.link, self.vertices, self.faces, self.T_link_mesh, self.rgb))
 
 
 def _box(half: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.int64]]:

@@ -187,12 +187,12 @@ class RenderedFeatures:
         radius = _OCCLUDER_IMAGE_RADIUS_PER_SIDE * side_m * (1.0 - _OCCLUDER_FRACTION_OF_DISTANCE)
         self.sim.place_occluder(center, to_camera, radius)
 
-    def report(self) -> dict[str, object]:
+    def report(self) -> dict[str, float]:
         if not self.errors_px:
             return {}
         e = np.asarray(self.errors_px)
         # scalars, so the regression check can bound each: mean and worst corner error over the run [px]
-        out: dict[str, object] = {"detection_error_px": float(e.mean()), "detection_error_px_max": float(e.max())}
+        out: dict[str, float] = {"detection_error_px": float(e.mean()), "detection_error_px_max": float(e.max())}
         if self.depth_errors_m:
             dz = np.asarray(self.depth_errors_m) * 1e3
             out |= {"depth_error_mm": float(dz.mean()), "depth_error_mm_max": float(dz.max())}

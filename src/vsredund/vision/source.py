@@ -7,6 +7,7 @@ plants that use them.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -25,4 +26,8 @@ class Features:
 class FeatureSource(Protocol):
     def features(self, q: NDArray[np.float64], T_cam_target: NDArray[np.float64]) -> Features:
         """The features at joint positions q with the true target pose T_cam_target; ServoStop if lost."""
+        ...
+
+    def report(self) -> Mapping[str, float]:
+        """The source's own metrics at the end of a run (e.g. the detection error against the truth)."""
         ...

@@ -1,0 +1,91 @@
+"""The Python API: load or build a scenario, run it, get the trajectory, metrics and status back.
+
+    import vsredund
+    result = vsredund.run("paper-case2b")                    # a bundled name, a path, or a Scenario
+    result.status, result.metrics["iterations"], result.trajectory["error_norm"]
+    faster = vsredund.load("paper-case2b").with_(controller={"gain": 0.8})
+    vsredund.run(faster, secondary_tasks=[MyTask()], observers=[MyProgress()])
+
+Your own scheme plugs in through the same contracts the built-in parts implement: a secondary task
+(:class:`vsredund.control.SecondaryTask`: ``joint_velocity(ctx)``), a feature task
+(:class:`vsredund.vision.FeatureTask`: ``compute_error(m)`` / ``compute_jacobian(m)``) or a whole controller
+(:class:`vsredund.servo.Controller`: ``compute(e, J, q, J_cam)`` → ``ControlStep``, e.g. your own law or
+projector). Pass instances to :func:`run`, or name a factory in the scenario file by import path
+(``[secondary] tasks = ["mypkg.tasks:KeepLevel"]``, ``[controller] feature_task = "..."``,
+``[controller] custom = "..."``): see :mod:`vsredund.plugins`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from enum import StrEnum
+from pathlib import Path
+from typing import Any
+
+from vsredund.build import build_loop
+from vsredund.config import Scenario, load_scenario, resolve_scenario
+from vsredund.control.secondary import SecondaryTask
+from vsredund.metrics import compute_metrics
+from vsredund.servo import Controller, ServoObserver
+from vsredund.trajectory import Trajectory
+from vsredund.vision.tasks import FeatureTask
+
+__all__ = ["Result", "Status", "load", "run"]
+
+
+class Status(StrEnum):
+    CONVERGED = "converged"
+    NOT_CONVERGED = "not converged"  # the iteration budget ran out
+    STOPPED = "stopped"  # a safe stop; Result.stop_reason says why
+
+
+@dataclass(frozen=True)
+class Result:
+    scenario: Scenario
+    trajectory: Trajectory
+    metrics: dict[str, Any] = field(repr=False)
+
+    @property
+    def status(self) -> Status:
+        if self.trajectory.converged:
+            return Status.CONVERGED
+        return Status.STOPPED if self.trajectory.stop_reason is not None else Status.NOT_CONVERGED
+
+    @property
+    def stop_reason(self) -> str | None:
+        return self.trajectory.stop_reason
+
+    def write(self, out_dir: Path | str) -> list[Path]:
+        """metrics.json and trajectory.csv in `out_dir` (created)."""
+        from vsredund.record.files import write_run
+
+        return write_run(Path(out_dir), self.trajectory, self.metrics)
+
+
+def load(scenario: str | Path) -> Scenario:
+    """A bundled scenario by name, or a scenario file by path, validated."""
+    return load_scenario(resolve_scenario(str(scenario)))
+
+
+def run(
+    scenario: str | Path | Scenario,
+    *,
+    observers: Sequence[ServoObserver] = (),
+    secondary_tasks: Sequence[SecondaryTask] = (),
+    feature_task: FeatureTask | None = None,
+    controller: Controller | None = None,
+) -> Result:
+    """Run one scenario to its end; extra secondary tasks are summed with the scenario's (P·Σg), a feature
+    task or a controller replaces the built-in one."""
+    sc = scenario if isinstance(scenario, Scenario) else load(scenario)
+    loop = build_loop(sc)
+    if secondary_tasks:
+        loop.controller.tasks = [*loop.controller.tasks, *secondary_tasks]
+    if feature_task is not None:
+        loop.task = feature_task
+    if controller is not None:
+        loop.controller = controller
+    loop.observers.extend(observers)
+    trajectory = loop.run()
+    return Result(sc, trajectory, compute_metrics(trajectory))

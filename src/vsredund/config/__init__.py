@@ -1,0 +1,64 @@
+"""Scenario configuration: frozen, validated sections with enums, and the TOML loader.
+
+The bottom layer of vsredund (it imports nothing else of the package but :mod:`vsredund.errors`)."""
+
+from vsredund.config.enums import (
+    Antialiasing,
+    DepthChoice,
+    DesiredSource,
+    FeatureSource,
+    GainSchedule,
+    JointLimitTask,
+    Law,
+    PlantKind,
+    Projector,
+    RobotMode,
+)
+from vsredund.config.fields import ConfigError, describe
+from vsredund.config.loader import (
+    TABLES,
+    load_scenario,
+    parse_scenario,
+    resolve_scenario,
+    scenario_paths,
+    scenarios_dir,
+)
+from vsredund.config.sections import (
+    CameraConfig,
+    ControllerConfig,
+    JointLimitsConfig,
+    RobotConfig,
+    Scenario,
+    SecondaryConfig,
+    TargetConfig,
+    VisionConfig,
+)
+
+__all__ = [
+    "TABLES",
+    "Antialiasing",
+    "CameraConfig",
+    "ConfigError",
+    "ControllerConfig",
+    "DepthChoice",
+    "DesiredSource",
+    "FeatureSource",
+    "GainSchedule",
+    "JointLimitTask",
+    "JointLimitsConfig",
+    "Law",
+    "PlantKind",
+    "Projector",
+    "RobotConfig",
+    "RobotMode",
+    "Scenario",
+    "SecondaryConfig",
+    "TargetConfig",
+    "VisionConfig",
+    "describe",
+    "load_scenario",
+    "parse_scenario",
+    "resolve_scenario",
+    "scenario_paths",
+    "scenarios_dir",
+]

@@ -1,0 +1,283 @@
+"""The machinery of validated, frozen config sections: one declaration per key (type, default, unit, range, doc).
+
+A section is a frozen dataclass whose fields are declared with :func:`setting`. Its ``__post_init__`` coerces
+and checks every field against its annotation and its declared range, so a section made in code (or by
+``dataclasses.replace``) is checked exactly like one read from a file; the TOML loader only adds the file's
+name to the message. The same declarations generate the README's format table (:func:`describe`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import types
+import typing
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from enum import Enum
+from typing import Any, ClassVar
+
+from vsredund.errors import ScenarioError
+
+__all__ = [
+    "NON_NEGATIVE",
+    "POSITIVE",
+    "ConfigError",
+    "Range",
+    "Section",
+    "Vec6",
+    "describe",
+    "internal",
+    "setting",
+    "toml_key",
+]
+
+Vec6 = tuple[float, float, float, float, float, float]  # (t [m], θu [deg]) or (v [m/s], ω [deg/s])
+
+
+class ConfigError(ScenarioError):
+    """A config value is refused; the message names the table and key (``[controller] gain ...``)."""
+
+
+@dataclass(frozen=True)
+class Range:
+    """low < value < high, with either end optionally included; None leaves that side open-ended."""
+
+    low: float | None = None
+    high: float | None = None
+    low_included: bool = False
+    high_included: bool = False
+
+    def accepts(self, value: float) -> bool:
+        if self.low is not None and not (value > self.low or (self.low_included and value == self.low)):
+            return False
+        return self.high is None or value < self.high or (self.high_included and value == self.high)
+
+    def text(self, name: str) -> str:
+        if self.high is None and self.low is not None:  # the common one-sided case reads as "> 0"
+            return f"{'>=' if self.low_included else '>'} {self.low:g}"
+        parts = []
+        if self.low is not None:
+            parts.append(f"{self.low:g} {'<=' if self.low_included else '<'} ")
+        parts.append(name)
+        if self.high is not None:
+            parts.append(f" {'<=' if self.high_included else '<'} {self.high:g}")
+        return "".join(parts)
+
+
+POSITIVE = Range(low=0.0)
+NON_NEGATIVE = Range(low=0.0, low_included=True)
+
+
+def setting(
+    default: Any,
+    doc: str,
+    *,
+    key: str | None = None,
+    unit: str = "",
+    valid: Range | None = None,
+    required: bool = False,
+) -> Any:
+    """Declare one key of a section. `key` is the TOML name when it differs from the field's (e.g. ``dt``);
+    `valid` is the accepted range of a number."""
+    metadata = {"doc": doc, "key": key, "unit": unit, "range": valid, "required": required}
+    if required:
+        return field(metadata=metadata)
+    return field(default=default, metadata=metadata)
+
+
+def toml_key(f: dataclasses.Field[Any]) -> str:
+    return f.metadata.get("key") or f.name
+
+
+def internal(default: Any = None) -> Any:
+    """A field that is not a TOML key (e.g. where the scenario was read from): not validated, not written."""
+    return field(default=default, compare=False, metadata={"internal": True})
+
+
+def _settings(cls: Any) -> list[dataclasses.Field[Any]]:
+    return [f for f in dataclasses.fields(cls) if not f.metadata.get("internal")]
+
+
+_HINTS: dict[type, dict[str, Any]] = {}
+
+
+def _hints(cls: type) -> dict[str, Any]:
+    """The resolved annotations of a section class, computed once per class."""
+    hints = _HINTS.get(cls)
+    if hints is None:
+        hints = _HINTS[cls] = typing.get_type_hints(cls)
+    return hints
+
+
+def _strip_optional(tp: Any) -> tuple[Any, bool]:
+    origin = typing.get_origin(tp)
+    if origin in (typing.Union, types.UnionType):
+        args = [a for a in typing.get_args(tp) if a is not type(None)]
+        if len(args) == 1 and len(typing.get_args(tp)) == 2:
+            return args[0], True
+    return tp, False
+
+
+def _finite_number(value: Any) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def type_text(tp: Any) -> str:
+    """How a type reads in error messages and the README table."""
+    tp, _ = _strip_optional(tp)
+    if isinstance(tp, type) and issubclass(tp, Enum):
+        text = " | ".join(repr(m.value) for m in tp)
+    elif tp is float:
+        text = "number"
+    elif tp is int:
+        text = "integer"
+    elif tp is str:
+        text = "string"
+    elif tp is bool:
+        text = "true | false"
+    elif tp == Vec6:
+        text = "6 numbers"
+    elif typing.get_origin(tp) is tuple:
+        text = "list of numbers"
+    else:
+        text = getattr(tp, "__name__", str(tp))
+    return text
+
+
+def _coerce(where: str, tp: Any, value: Any) -> Any:
+    """The value as the annotation wants it (enum member, float, tuple), or a ConfigError naming `where`."""
+    tp, optional = _strip_optional(tp)
+    if value is None:
+        if optional:
+            return None
+        raise ConfigError(f"{where} must be {type_text(tp)}, got None")
+    if isinstance(tp, type) and issubclass(tp, Enum):
+        try:
+            return tp(value)
+        except ValueError:
+            choices = ", ".join(repr(m.value) for m in tp)
+            raise ConfigError(f"{where} = {value!r} is not one of {choices}") from None
+    if tp is str:
+        if not isinstance(value, str):
+            raise ConfigError(f"{where} must be a string, got {value!r}")
+        return value
+    if tp is bool:
+        if not isinstance(value, bool):
+            raise ConfigError(f"{where} must be true or false, got {value!r}")
+        return value
+    if tp is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(f"{where} must be an integer, got {value!r}")
+        return value
+    if tp is float:
+        if not _finite_number(value):
+            raise ConfigError(f"{where} must be a finite number, got {value!r}")
+        return float(value)
+    if typing.get_origin(tp) is tuple:
+        six = tp == Vec6
+        ok = isinstance(value, list | tuple) and all(_finite_number(v) for v in value)
+        if not ok or len(value) == 0 or (six and len(value) != 6):
+            what = "a list of 6 finite numbers" if six else "a non-empty list of finite numbers"
+            raise ConfigError(f"{where} must be {what}, got {_short(value)}")
+        return tuple(float(v) for v in value)
+    if isinstance(tp, type) and issubclass(tp, Section):
+        if isinstance(value, tp):
+            return value
+        if isinstance(value, Mapping):
+            return tp.from_mapping(value)
+        raise ConfigError(f"{where} must be a table, got {_short(value)}")
+    raise TypeError(f"unsupported config type {tp!r} for {where}")  # a declaration bug, not user input
+
+
+def _must(rng: Range, key: str) -> str:
+    text = rng.text(key)
+    return f"be {text}" if text[0] in "<>" else f"satisfy {text}"
+
+
+def _short(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 80 else text[:77] + "..."
+
+
+class Section:
+    """Base of every config section: validates its fields on construction (frozen dataclasses only).
+
+    ``TABLE`` is the section's TOML table (``""`` for the top level); error messages start with it.
+    Subclasses add cross-field checks in :meth:`check`.
+    """
+
+    TABLE: ClassVar[str] = ""
+
+    def __post_init__(self) -> None:
+        hints = _hints(type(self))
+        for f in _settings(self):
+            value = getattr(self, f.name)
+            coerced = _coerce(self.where(toml_key(f)), hints[f.name], value)
+            rng: Range | None = f.metadata.get("range")
+            if rng is not None and coerced is not None and not rng.accepts(coerced):
+                raise ConfigError(f"{self.where(toml_key(f))} must {_must(rng, toml_key(f))}, got {coerced!r}")
+            if coerced is not value:
+                object.__setattr__(self, f.name, coerced)
+        self.check()
+
+    def check(self) -> None:
+        """Cross-field rules of the section (override); raise ConfigError via :meth:`fail`."""
+
+    @classmethod
+    def where(cls, key: str) -> str:
+        return f"[{cls.TABLE}] {key}" if cls.TABLE else key
+
+    def fail(self, key: str, message: str) -> typing.NoReturn:
+        raise ConfigError(f"{self.where(key)} {message}")
+
+    @classmethod
+    def from_mapping(cls, values: Mapping[str, Any], **internal_fields: Any) -> Any:
+        """Build from a {toml key: value} table; unknown keys are refused, naming the known ones."""
+        by_key = {toml_key(f): f.name for f in _settings(cls)}
+        unknown = [k for k in values if k not in by_key]
+        if unknown:
+            known = ", ".join(by_key)
+            raise ConfigError(f"{cls.where(unknown[0])}: unknown key (known keys: {known})")
+        required = [f for f in _settings(cls) if f.metadata.get("required")]
+        for f in required:
+            if toml_key(f) not in values:
+                raise ConfigError(f"{cls.where(toml_key(f))} is required ({f.metadata['doc']})")
+        return cls(**{by_key[k]: v for k, v in values.items()}, **internal_fields)
+
+    def to_mapping(self) -> dict[str, Any]:
+        """{toml key: value} with enums as their strings and tuples as lists: the resolved config as data."""
+        out: dict[str, Any] = {}
+        for f in _settings(self):
+            out[toml_key(f)] = _plain(getattr(self, f.name))
+        return out
+
+
+def _plain(value: Any) -> Any:
+    if isinstance(value, Section):
+        return value.to_mapping()
+    if isinstance(value, Enum):
+        return value.value
+    if isinstance(value, tuple):
+        return [_plain(v) for v in value]
+    return value
+
+
+def describe(cls: type[Section]) -> list[tuple[str, str, str, str, str]]:
+    """(key, type, unit, default, doc) for every key of a section, for generated documentation."""
+    rows = []
+    hints = _hints(cls)
+    for f in _settings(cls):
+        tp = hints[f.name]
+        inner, _ = _strip_optional(tp)
+        if isinstance(inner, type) and issubclass(inner, Section):
+            continue
+        if f.metadata.get("required"):
+            default = "required"
+        else:
+            d = f.default
+            default = "none" if d is None else repr(d.value if isinstance(d, Enum) else d)
+        rng: Range | None = f.metadata.get("range")
+        doc = f.metadata["doc"] + (f" ({_must(rng, toml_key(f))})" if rng is not None else "")
+        rows.append((toml_key(f), type_text(tp), f.metadata.get("unit", ""), default, doc))
+    return rows

@@ -1,0 +1,90 @@
+"""Scenario files (TOML) → :class:`Scenario`. The sections own their defaults and checks; the loader parses,
+refuses unknown tables and tables that do not apply to the plant, and adds the file's name to every message."""
+
+from __future__ import annotations
+
+import os
+import tomllib
+from pathlib import Path
+from typing import Any
+
+from vsredund.config.fields import ConfigError
+from vsredund.config.sections import Scenario
+from vsredund.errors import ScenarioError
+
+__all__ = [
+    "SCENARIOS_ENV_VAR",
+    "TABLES",
+    "load_scenario",
+    "parse_scenario",
+    "resolve_scenario",
+    "scenario_paths",
+    "scenarios_dir",
+]
+
+TABLES = ("target", "camera", "controller", "robot", "vision", "secondary", "joint_limits")
+_ARM_TABLES = ("robot", "vision")
+
+
+def parse_scenario(raw: dict[str, Any], source: str, path: Path | None = None) -> Scenario:
+    """Build a :class:`Scenario` from a parsed TOML document; `source` names it in error messages."""
+    try:
+        for table, value in raw.items():
+            if isinstance(value, dict) and table not in TABLES:
+                known = ", ".join(f"[{t}]" for t in TABLES)
+                raise ConfigError(f"unknown table [{table}] (known tables: {known})")
+        if raw.get("plant") == "free-camera":
+            for table in _ARM_TABLES:  # even with default values: a table that is given must act
+                if table in raw:
+                    raise ConfigError(f"[{table}] only applies to arm plants (panda, ur5)")
+        scenario: Scenario = Scenario.from_mapping(raw, path=path)
+    except ConfigError as exc:
+        raise ScenarioError(f"{source}: {exc}") from None
+    return scenario
+
+
+def load_scenario(path: Path | str) -> Scenario:
+    """Read and validate a scenario file; every problem is a ScenarioError naming the file."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ScenarioError(f"{path}: cannot read scenario file ({exc.strerror})") from None
+    try:
+        raw = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{path}: not valid TOML ({exc})") from None
+    return parse_scenario(raw, str(path), path)
+
+
+SCENARIOS_ENV_VAR = "VSREDUND_SCENARIOS"
+
+
+def scenarios_dir() -> Path:
+    """The bundled scenarios/ folder: ``$VSREDUND_SCENARIOS`` if set, else the checkout's (editable install)."""
+    override = os.environ.get(SCENARIOS_ENV_VAR)
+    path = Path(override) if override else Path(__file__).resolve().parents[3] / "scenarios"
+    if not path.is_dir():
+        raise ScenarioError(
+            f"scenarios directory {path} not found: install vsredund from a checkout (pip install -e .) "
+            f"or set ${SCENARIOS_ENV_VAR} to its scenarios/ folder"
+        )
+    return path
+
+
+def scenario_paths(directory: Path | None = None) -> dict[str, Path]:
+    directory = directory or scenarios_dir()
+    return {p.stem: p for p in sorted(directory.glob("*.toml"))}
+
+
+def resolve_scenario(name_or_path: str) -> Path:
+    """A scenario name from scenarios/ or a path to a .toml file."""
+    candidate = Path(name_or_path)
+    if candidate.suffix == ".toml" or candidate.exists():
+        if not candidate.is_file():
+            raise ScenarioError(f"{candidate}: no such scenario file")
+        return candidate
+    known = scenario_paths()
+    if name_or_path not in known:
+        raise ScenarioError(f"unknown scenario {name_or_path!r}; `vsredund list` shows the {len(known)} bundled ones")
+    return known[name_or_path]

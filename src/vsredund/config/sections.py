@@ -1,0 +1,261 @@
+"""A scenario as a tree of frozen, validated sections: one per TOML table, each owning its defaults and checks.
+
+    Scenario (top-level keys)
+      ├── target       [target]        the square board
+      ├── camera       [camera]        start / goal poses, intrinsics of the wrist camera
+      ├── controller   [controller]    law, projector, gain schedule, switching band, interaction matrix
+      ├── secondary    [secondary]     constant twist / joint velocity g
+      ├── robot        [robot]         arms: start configuration, kinematic or dynamic
+      ├── vision       [vision]        arms: rendered or analytic features, image corruption
+      └── joint_limits [joint_limits]  arms: joint-limit avoidance (optional)
+
+Values keep the units of the files (poses (t [m], θu [deg]), twists (m/s, deg/s)); the few conversions the
+loop needs are properties, computed the one way the code always has (runs stay bit-identical).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from vsredund.config.enums import (
+    Antialiasing,
+    DepthChoice,
+    DesiredSource,
+    FeatureSource,
+    GainSchedule,
+    JointLimitTask,
+    Law,
+    PlantKind,
+    Projector,
+    RobotMode,
+)
+from vsredund.config.fields import NON_NEGATIVE, POSITIVE, ConfigError, Range, Section, Vec6, internal, setting
+
+__all__ = [
+    "CameraConfig",
+    "ControllerConfig",
+    "JointLimitsConfig",
+    "RobotConfig",
+    "Scenario",
+    "SecondaryConfig",
+    "TargetConfig",
+    "VisionConfig",
+]
+
+
+@dataclass(frozen=True)
+class TargetConfig(Section):
+    TABLE = "target"
+    side_m: float = setting(0.2, "side of the square target", key="side", unit="m", valid=POSITIVE)
+    pose: Vec6 | None = setting(
+        None, "arms: target pose in the world frame (default: the robot model's)", unit="m, deg"
+    )
+
+
+@dataclass(frozen=True)
+class CameraConfig(Section):
+    TABLE = "camera"
+    start: Vec6 = setting(None, "initial target pose in the camera frame", unit="m, deg", required=True)
+    goal: Vec6 = setting(None, "desired target pose in the camera frame", unit="m, deg", required=True)
+    fovy_deg: float = setting(60.0, "arms: vertical field of view", key="fovy", unit="deg", valid=POSITIVE)
+    width_px: int = setting(320, "arms: image width", key="width", unit="px", valid=POSITIVE)
+    height_px: int = setting(240, "arms: image height", key="height", unit="px", valid=POSITIVE)
+
+    def check(self) -> None:
+        for key in ("start", "goal"):
+            tz = getattr(self, key)[2]
+            if tz <= 0:
+                self.fail(key, f"must have the target in front of the camera (tz > 0), got tz = {tz}")
+
+
+@dataclass(frozen=True)
+class ControllerConfig(Section):
+    TABLE = "controller"
+    law: Law = setting(Law.CLASSIC, "main-task law: eq 2, eq 10, eq 27")
+    projector: Projector = setting(Projector.SWITCHED, "P_e (eq 2), P_||e|| (eq 9), P_lambda (eq 24)")
+    gain: float = setting(0.5, "lambda, or lambda_0 for the schedules", unit="1/s", valid=POSITIVE)
+    gain_schedule: GainSchedule = setting(
+        GainSchedule.CONSTANT, "lambda, lambda_0 ||e|| (Fig. 2d), lambda_0 beta (eq 30)"
+    )
+    e0: float = setting(0.1, "switching ends: lambda-bar = 0 below (eq 25)", valid=NON_NEGATIVE)
+    e1: float = setting(0.3, "switching starts: lambda-bar = 1 above (eq 25); e0 < e1")
+    depth: DepthChoice = setting(
+        DepthChoice.CURRENT,
+        "interaction matrix: L(s,Z), L(s*,Z*), their mean, or L(s,Z^) with Z^ from the square's pose "
+        "estimated on the detected corners (estimated: rendered features only)",
+    )
+
+    def check(self) -> None:
+        if not self.e0 < self.e1:  # eq 25 is undefined otherwise
+            self.fail("e0", f"must be < e1, got e0 = {self.e0}, e1 = {self.e1}")
+
+
+@dataclass(frozen=True)
+class SecondaryConfig(Section):
+    TABLE = "secondary"
+    velocity: Vec6 | None = setting(None, "g as a constant camera twist, camera frame", unit="m/s, deg/s")
+    joint_velocity: tuple[float, ...] | None = setting(None, "arms: g as a constant joint velocity", unit="rad/s")
+
+    @property
+    def twist_cam(self) -> tuple[float, ...] | None:
+        """g as (m/s, rad/s); the file's deg/s converted by numpy's deg2rad (the historical rounding)."""
+        v = self.velocity
+        return None if v is None else (*v[:3], *np.deg2rad(v[3:]).tolist())
+
+
+@dataclass(frozen=True)
+class RobotConfig(Section):
+    TABLE = "robot"
+    seed: tuple[float, ...] | None = setting(
+        None, "arms: IK seed for the start configuration (default: the model's home)", unit="rad"
+    )
+    start_joints: tuple[float, ...] | None = setting(
+        None, "arms: start configuration instead of IK from [camera] start", unit="rad"
+    )
+    mode: RobotMode = setting(RobotMode.KINEMATIC, "arms: integrate q exactly, or MuJoCo physics with velocity servos")
+
+    def check(self) -> None:
+        if self.seed is not None and self.start_joints is not None:
+            raise ConfigError("[robot] give either seed (IK from [camera] start) or start_joints, not both")
+
+
+@dataclass(frozen=True)
+class VisionConfig(Section):
+    TABLE = "vision"
+    features: FeatureSource = setting(
+        FeatureSource.RENDERED, "arms: features from the rendered wrist image (OpenCV corners) or the projection"
+    )
+    desired: DesiredSource = setting(
+        DesiredSource.ANALYTIC, "s*: projection of [camera] goal, or taught: detected in the image rendered at the goal"
+    )
+    noise_px_std: float = setting(0.0, "rendered: Gaussian image noise", unit="grey levels", valid=NON_NEGATIVE)
+    blur_px: float = setting(0.0, "rendered: Gaussian blur sigma", unit="px", valid=NON_NEGATIVE)
+    occluder_at_s: float | None = setting(
+        None,
+        "rendered: time at which an occluder enters the line of sight to a corner",
+        key="occluder_at",
+        unit="s",
+        valid=NON_NEGATIVE,
+    )
+    antialiasing: Antialiasing = setting(
+        Antialiasing.MSAA,
+        "rendered: 4x multisampling (accurate), 2x2 supersampling (faster, coarser on axis-aligned edges), none",
+    )
+
+
+@dataclass(frozen=True)
+class JointLimitsConfig(Section):
+    """Joint-limit avoidance (arms), a secondary task summed with the others before projection:
+    q̇ = q̇_main + P·(g_twist + g_joint + g_limits)."""
+
+    TABLE = "joint_limits"
+    task: JointLimitTask = setting(
+        None, "iterative (Marey & Chaumette 2010, bands) or gradient (Liegeois)", required=True
+    )
+    rho: float = setting(0.1, "activation band, fraction of each joint's range", valid=Range(0.0, 0.5))
+    rho1: float = setting(0.3, "iterative: critical band, fraction of the activation band", valid=Range(0.0, 1.0))
+    lambda_tune: float = setting(0.7, "iterative: push-back speed factor", valid=Range(0.0, 1.0, high_included=True))
+    recovery_gain: float = setting(
+        1.0, "iterative: pull-back gain beyond the critical band", unit="1/s", valid=POSITIVE
+    )
+    pivot_floor: float = setting(1e-2, "iterative: P_ii below this means the joint is not free", valid=Range(0.0, 1.0))
+    max_correction: float | None = setting(
+        None, "iterative: clip on each gain before projection", unit="rad/s", valid=POSITIVE
+    )
+    gain: float = setting(1.0, "gradient: g = -gain * grad h", unit="rad/s", valid=POSITIVE)
+
+
+_ARM_ONLY = "only applies to arm plants (panda, ur5)"
+
+
+@dataclass(frozen=True)
+class Scenario(Section):
+    """A whole scenario. Build it from a file (:func:`vsredund.config.load_scenario`), in code, or vary one
+    with :meth:`with_`; every way is validated the same."""
+
+    TABLE = ""
+    name: str = setting(None, "scenario name (the file stem by convention)", required=True)
+    plant: PlantKind = setting(None, "what is servoed", required=True)
+    camera: CameraConfig = setting(None, "start and goal", required=True)
+    description: str = setting("", "one line shown by `vsredund list`")
+    dt_s: float = setting(0.04, "control period", key="dt", unit="s", valid=POSITIVE)
+    max_iterations: int = setting(1500, "iteration budget", valid=POSITIVE)
+    tolerance: float = setting(1e-4, "converged once ||e|| < tolerance", valid=POSITIVE)
+    max_linear_speed: float | None = setting(
+        None, "optional saturation of ||v||, scales the whole twist", unit="m/s", valid=POSITIVE
+    )
+    max_angular_speed: float | None = setting(
+        None, "optional saturation of ||w||, scales the whole twist", unit="deg/s", valid=POSITIVE
+    )
+    target: TargetConfig = field(default_factory=TargetConfig)
+    controller: ControllerConfig = field(default_factory=ControllerConfig)
+    secondary: SecondaryConfig = field(default_factory=SecondaryConfig)
+    robot: RobotConfig = field(default_factory=RobotConfig)
+    vision: VisionConfig = field(default_factory=VisionConfig)
+    joint_limits: JointLimitsConfig | None = None
+    path: Any = internal()  # the file it was read from (a Path), None when built in code
+
+    def check(self) -> None:
+        if not self.plant.is_arm:
+            for table, section, default in (
+                ("robot", self.robot, RobotConfig()),
+                ("vision", self.vision, VisionConfig()),
+            ):
+                if section != default:
+                    raise ConfigError(f"[{table}] {_ARM_ONLY}")
+            for where, value in (
+                ("[secondary] joint_velocity", self.secondary.joint_velocity),
+                ("[target] pose", self.target.pose),
+                ("[joint_limits]", self.joint_limits),
+            ):
+                if value is not None:
+                    raise ConfigError(f"{where} {_ARM_ONLY}")
+        if self.features is not FeatureSource.RENDERED:
+            needs_image = (
+                ("[controller] depth = 'estimated'", self.controller.depth is DepthChoice.ESTIMATED),
+                ("[vision] desired = 'taught'", self.vision.desired is DesiredSource.TAUGHT),
+                ("[vision] occluder_at", self.vision.occluder_at_s is not None),
+            )
+            for what, used in needs_image:
+                if used:
+                    raise ConfigError(
+                        f"{what} needs rendered features: an arm plant with [vision] features = 'rendered' "
+                        "(the depth, the taught corners and the occluder come from the image)"
+                    )
+
+    # --- what the loop needs, derived -------------------------------------------------------------
+    @property
+    def features(self) -> FeatureSource:
+        """Where the features come from: the free camera has no image, its features are the projection."""
+        return self.vision.features if self.plant.is_arm else FeatureSource.ANALYTIC
+
+    @property
+    def max_angular_speed_rad(self) -> float | None:
+        return None if self.max_angular_speed is None else math.radians(self.max_angular_speed)
+
+    @property
+    def label(self) -> str:
+        """How messages name this scenario: its file, or its name when built in code."""
+        return str(self.path) if self.path is not None else f"scenario {self.name!r}"
+
+    def with_(self, overrides: Mapping[str, Any] | None = None, **tables: Any) -> Scenario:
+        """A validated copy with some keys changed, by TOML names: ``with_(controller={"gain": 0.8}, dt=0.02)``
+        or dotted keys ``with_({"controller.gain": 0.8})``; ``joint_limits=None`` removes a table."""
+        data = self.to_mapping()
+        for dotted, value in {**(overrides or {}), **tables}.items():
+            head, _, key = dotted.partition(".")
+            if key:
+                table = data.get(head)
+                if not isinstance(table, dict):
+                    table = data[head] = {} if table is None else table
+                table[key] = value
+            elif isinstance(value, Mapping) and isinstance(data.get(head), dict):
+                data[head] = {**data[head], **value}
+            else:
+                data[head] = value
+        return Scenario.from_mapping(data, path=self.path)

@@ -1,0 +1,49 @@
+"""The main visual task behind a contract, as the secondary tasks are (mink's ``compute_error`` /
+``compute_jacobian``): the loop stacks whatever feature task it is given, so a second feature type is a new
+class, not a change to the loop.
+
+A feature task turns one :class:`vsredund.plant.Measurement` into the error e = s − s* and the interaction
+matrix L_s (k×6, camera frame) that maps the camera twist to ṡ; the loop forms J_e = L_s · J_cam on arms.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Protocol
+
+import numpy as np
+from numpy.typing import NDArray
+
+from vsredund.vision.features import DepthMode, feature_jacobian, interaction_matrix
+
+if TYPE_CHECKING:
+    from vsredund.plant import Measurement
+
+__all__ = ["FeatureTask", "PointFeatureTask"]
+
+
+class FeatureTask(Protocol):
+    s_star: NDArray[np.float64]  # the desired features (k), for recorders
+
+    def compute_error(self, m: Measurement) -> NDArray[np.float64]:
+        """e (k) of this measurement."""
+        ...
+
+    def compute_jacobian(self, m: Measurement) -> NDArray[np.float64]:
+        """L (k×6): ė = L v for the camera twist v (camera frame)."""
+        ...
+
+
+class PointFeatureTask:
+    """Image points x = X/Z, y = Y/Z; e = s − s*; L_s per ViSP's CURRENT / DESIRED / MEAN choice."""
+
+    def __init__(self, s_star: NDArray[np.float64], Z_star: NDArray[np.float64], depth_mode: DepthMode) -> None:
+        self.s_star = s_star
+        self.Z_star = Z_star
+        self.depth_mode = depth_mode
+        self._L_star = interaction_matrix(s_star, Z_star)  # L_s(s*, Z*), constant: computed once
+
+    def compute_error(self, m: Measurement) -> NDArray[np.float64]:
+        return m.s - self.s_star
+
+    def compute_jacobian(self, m: Measurement) -> NDArray[np.float64]:
+        return feature_jacobian(self.depth_mode, m.s, m.Z, self._L_star)
