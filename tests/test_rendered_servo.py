@@ -135,7 +135,7 @@ def test_image_only_options_need_rendered_features(vision, depth, message):
 
 
 def test_occluder_is_out_of_sight_until_placed():
-    from vsredund.sim.mujoco_arm import MujocoArm
+    from vsredund.sim.mujoco import MujocoArm
 
     with MujocoArm("panda") as arm:
         before = arm.render_wrist(60.0, 160, 120).copy()

@@ -18,76 +18,8 @@ from vsredund.sim.arm_plant import AnalyticFeatures, ArmPlant
 rr = pytest.importorskip("rerun")
 from rrd_helpers import read_rrd  # noqa: E402
 from vsredund.record import rerun_log as rl  # noqa: E402
-from vsredund.sim.link_meshes import arm_link_meshes  # noqa: E402
-from vsredund.sim.mujoco_arm import ROBOT_PREFIX, MujocoArm, mujoco  # noqa: E402
 
-ROBOTS = ["panda", "ur5"]
-N_ITERATIONS = 20
-
-
-def _plant(robot: str) -> ArmPlant:
-    kin = ArmKinematics(robot)
-    return ArmPlant(kin, kin.q_home, np.eye(4), AnalyticFeatures(np.zeros((4, 3))))  # kinematic: sim is None
-
-
-@pytest.mark.parametrize("robot", ROBOTS)
-def test_link_poses_and_meshes_equal_mujoco_bodies_and_geoms(robot: str) -> None:
-    plant = _plant(robot)
-    assert plant.sim is None
-    meshes = plant.link_meshes()
-    rng = np.random.default_rng(1)
-    with MujocoArm(robot) as sim:
-        m, d = sim.model, sim.data
-        body = {name: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, ROBOT_PREFIX + name) for name, *_ in meshes}
-        geoms = [g for g in range(m.ngeom) if m.geom_bodyid[g] in body.values() and m.geom_type[g] in (6, 7)]
-        assert len(geoms) == len(meshes)  # every mesh and box geom of the robot, in geom order
-        for _ in range(10):
-            q = plant.kin.random_configuration(rng)
-            sim.set_q(q)
-            poses = plant.link_poses(q)
-            assert set(poses) == set(body)  # the links that carry meshes
-            for name, b in body.items():
-                np.testing.assert_allclose(poses[name][:3, 3], d.xpos[b], rtol=0, atol=1e-9, err_msg=name)
-                np.testing.assert_allclose(poses[name][:3, :3], d.xmat[b].reshape(3, 3), rtol=0, atol=1e-9)
-            for g, (name, _, _, T_link_mesh, _) in zip(geoms, meshes, strict=True):
-                T = poses[name] @ T_link_mesh  # the mesh as MuJoCo places it (after its compile re-centring)
-                np.testing.assert_allclose(T[:3, 3], d.geom_xpos[g], rtol=0, atol=1e-9)
-                np.testing.assert_allclose(T[:3, :3], d.geom_xmat[g].reshape(3, 3), rtol=0, atol=1e-9)
-
-
-@pytest.mark.parametrize("robot", ROBOTS)
-def test_meshes_have_sane_sizes_in_metres(robot: str) -> None:
-    plant = _plant(robot)
-    meshes = plant.link_meshes()
-    poses = plant.link_poses(plant.kin.q_home)
-    world = []
-    for name, vertices, faces, T_link_mesh, rgb in meshes:
-        assert vertices.ndim == 2 and vertices.shape[1] == 3 and faces.shape[1] == 3
-        assert faces.min() >= 0 and faces.max() < len(vertices)
-        extent = np.ptp(vertices, axis=0).max()
-        assert 0.005 < extent < 0.7, (name, extent)  # metres, not millimetres (UR5 upper arm: 0.54)
-        assert len(rgb) == 3 and all(0 <= c <= 255 for c in rgb)
-        T = poses[name] @ T_link_mesh
-        world.append(vertices @ T[:3, :3].T + T[:3, 3])
-    points = np.vstack(world)
-    size = np.ptp(points, axis=0)
-    assert 0.5 < size.max() < 1.5, size  # the whole arm at home: about a metre
-    assert points[:, 2].min() > -0.05  # standing on the floor
-
-
-def test_link_meshes_reuse_the_plant_simulator() -> None:
-    plant = _plant("ur5")
-    with MujocoArm("ur5") as sim:
-        plant.sim = sim
-        reused = [mesh[0] for mesh in plant.link_meshes()]
-    assert reused == [mesh.link for mesh in arm_link_meshes("ur5")]
-
-
-def test_link_poses_without_meshes_cover_every_link() -> None:
-    plant = _plant("panda")
-    poses = plant.link_poses(plant.kin.q_home)
-    assert {"panda_link0", "panda_link7", "panda_hand", "panda_leftfinger"} <= set(poses)
-    np.testing.assert_allclose(poses["panda_link0"], np.eye(4), atol=1e-12)
+N_ITERATIONS = 20  # the meshes and link poses themselves are checked in tests/sim/test_link_meshes.py
 
 
 # --- recordings --------------------------------------------------------------------------------------

@@ -1,6 +1,6 @@
 """The arms' kinematic truth (Pinocchio): model loading, the camera Jacobian's rank facts, IK, clear errors.
 
-The MuJoCo-vs-Pinocchio agreement and the finite-difference Jacobian check live in test_mujoco_arm.py.
+The MuJoCo-vs-Pinocchio agreement and the finite-difference Jacobian check live in tests/sim/test_mujoco_arm.py.
 """
 
 from __future__ import annotations
@@ -77,7 +77,7 @@ def test_pose_and_jacobian_in_one_pass_match_the_separate_calls(kin: ArmKinemati
 def test_camera_jacobian_against_pinocchio_finite_differences(kin: ArmKinematics) -> None:
     """J_cam columns = body twists (v, ω) of the camera per unit joint rate, via the SE(3) log map.
 
-    The MuJoCo-based version of this check is in test_mujoco_arm.py; this one needs no simulator.
+    The MuJoCo-based version of this check is in tests/sim/test_mujoco_arm.py; this one needs no simulator.
     """
     rng = np.random.default_rng(3)
     h = 1e-6

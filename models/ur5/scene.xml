@@ -1,6 +1,6 @@
 <!--
   The UR5's environment: floor, lights, the target board and an outside camera. The robot itself is not
-  in this file: vsredund.sim.mujoco_arm compiles example-robot-data's URDF with MjSpec, attaches it at the
+  in this file: vsredund.sim.mujoco.scene compiles example-robot-data's URDF with MjSpec, attaches it at the
   world origin, and adds the wrist camera on the flange from models/ur5/robot.toml (one source of truth
   for MuJoCo and Pinocchio).
 

@@ -199,14 +199,15 @@ def build_arm_loop(scenario: Scenario) -> ServoLoop:
     sim = None
     rendered = scenario.vision_features == "rendered"
     if scenario.robot_mode == "dynamic" or rendered:
-        from vsredund.sim.mujoco_arm import MujocoArm
+        from vsredund.sim.mujoco import MujocoArm
 
-        sim = MujocoArm(desc)
+        samples = None
         if rendered:
             # antialiasing of the wrist image: the measured trade-offs are in vision/rendered.py
             from vsredund.vision.rendered import MSAA_SAMPLES
 
-            sim.model.vis.quality.offsamples = MSAA_SAMPLES if scenario.vision_antialiasing == "msaa" else 0
+            samples = MSAA_SAMPLES if scenario.vision_antialiasing == "msaa" else 0
+        sim = MujocoArm(desc, offscreen_samples=samples)
         sim.set_target(T_world_target, scenario.target_side_m)
     source: FeatureSource = AnalyticFeatures(corners)
     # the activation band's ρ goes into the run's extras, for metrics.band_iterations

@@ -18,7 +18,7 @@ def _cmd_render(args: argparse.Namespace) -> int:
     if scenario.plant == "free-camera":
         print(f"vsredund: error: {scenario.name} is a free-camera scenario: there is no scene to render")
         return EXIT_USAGE
-    from vsredund.sim.mujoco_arm import render_views
+    from vsredund.sim.mujoco import render_views
 
     plant = build_loop(scenario).plant  # solves the start configuration exactly as `run` does
     paths = render_views(

@@ -4,7 +4,7 @@ Kinematics (camera pose, J_cam) always come from Pinocchio (:class:`vsredund.rob
 the plant integrates q in one of two modes:
 
 - ``kinematic``: q ← q + q̇·dt, exact for a joint velocity held over the period; no physics.
-- ``dynamic``: MuJoCo physics (:class:`vsredund.sim.mujoco_arm.MujocoArm`) with gravity compensation and
+- ``dynamic``: MuJoCo physics (:class:`vsredund.sim.mujoco.MujocoArm`) with gravity compensation and
   joint-velocity servos tracking q̇ over the period, as a robot's low-level velocity controller would.
 
 Where the features come from is a separate :class:`FeatureSource` (analytic projection here, rendered
@@ -31,7 +31,7 @@ from vsredund.vision.source import Features, FeatureSource
 
 if TYPE_CHECKING:
     from vsredund.robot.kinematics import ArmKinematics
-    from vsredund.sim.mujoco_arm import MujocoArm
+    from vsredund.sim.mujoco import MujocoArm
 
 
 class AnalyticFeatures:
@@ -128,10 +128,10 @@ class ArmPlant:
     def link_meshes(self) -> list[tuple[str, NDArray[np.float64], NDArray[np.int64], NDArray[np.float64], object]]:
         """The links' triangle meshes for 3-D views: ``(link, vertices V×3 m, faces F×3, T_link_mesh, rgb)``.
 
-        Read from the MuJoCo model (:mod:`vsredund.sim.link_meshes`): ``self.sim`` when present, else one
+        Read from the MuJoCo model (:mod:`vsredund.sim.mujoco.link_meshes`): ``self.sim`` when present, else one
         built for the purpose and closed. Also fixes the links :meth:`link_poses` reports (those with meshes).
         """
-        from vsredund.sim.link_meshes import arm_link_meshes  # imports mujoco: only when meshes are wanted
+        from vsredund.sim.mujoco.link_meshes import arm_link_meshes  # imports mujoco: only when meshes are wanted
 
         meshes = arm_link_meshes(self.sim if self.sim is not None else self.kin.description)
         self._link_frames = self._resolve_link_frames(dict.fromkeys(mesh.link for mesh in meshes))

@@ -39,7 +39,7 @@ _ROI_MARGIN_PX = 4.0
 _MAX_POSE_REPROJECTION_RMS_PX = 2.0
 
 if TYPE_CHECKING:
-    from vsredund.sim.mujoco_arm import MujocoArm
+    from vsredund.sim.mujoco import MujocoArm
 
 
 # Antialiasing of the wrist image ([vision] antialiasing). Without it an axis-aligned edge (the desired pose

@@ -14,14 +14,18 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
+import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-# mujoco through mujoco_arm, which chooses the headless GL backend before mujoco is first imported
-from vsredund.sim.mujoco_arm import ROBOT_PREFIX, MujocoArm, mujoco
+from vsredund.sim.mujoco.rotations import rotation_from_quat
+from vsredund.sim.mujoco.scene import ROBOT_PREFIX
+from vsredund.sim.mujoco.simulator import MujocoArm
 
 if TYPE_CHECKING:
     from vsredund.robot.description import RobotDescription
+
+__all__ = ["LinkMesh", "arm_link_meshes", "model_link_meshes"]
 
 
 @dataclass(frozen=True)
@@ -56,9 +60,7 @@ def _box(half: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.int
 
 def _pose(pos: NDArray[np.float64], quat: NDArray[np.float64]) -> NDArray[np.float64]:
     T = np.eye(4)
-    R = np.empty(9)
-    mujoco.mju_quat2Mat(R, np.asarray(quat, dtype=np.float64))
-    T[:3, :3] = R.reshape(3, 3)
+    T[:3, :3] = rotation_from_quat(quat)
     T[:3, 3] = pos
     return T
 

@@ -15,7 +15,7 @@ import pinocchio as pin
 import pytest
 
 from vsredund.robot import ArmKinematics, load_description
-from vsredund.sim.mujoco_arm import MujocoArm, render_views
+from vsredund.sim.mujoco import MujocoArm, render_views
 from vsredund.spatial import inverse, pose_from_vector, thetau_from_rotation
 
 ROBOTS = ("panda", "ur5")

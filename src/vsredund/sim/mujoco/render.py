@@ -1,0 +1,142 @@
+"""Off-screen rendering of an arm's scene: the wrist camera and the outside view, and PNGs of both.
+
+Images are uint8 RGB, H×W×3, row 0 at the top (MuJoCo's Renderer already flips OpenGL's bottom-up rows).
+Intrinsics follow MuJoCo: ``fovy_deg`` spans the full image height, square pixels, principal point at the
+image centre — f = (H/2)/tan(fovy/2) px, (cx, cy) = ((W−1)/2, (H−1)/2) in pixel-centre coordinates (see
+vsredund.vision.camera). The default fast setting (no shadows, reflections or multisampling: scene.xml's)
+renders a 640×480 frame in a few ms on a software rasteriser; ``pretty=True`` turns them on, for figures.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import cv2
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from vsredund.errors import VsredundError
+
+__all__ = ["ArmRenderer", "RenderError", "render_views"]
+
+_SHADOW_SIZE_PRETTY = 4096
+_MULTISAMPLES_PRETTY = 4
+
+
+class RenderError(VsredundError):
+    """No off-screen OpenGL context: MuJoCo was imported with a GL backend that cannot run headless."""
+
+
+class ArmRenderer:
+    """Renders the wrist and outside cameras of one compiled scene from the state of one MjData.
+
+    The render settings are applied to the model here, once, before any GL context exists: ``pretty``
+    turns on shadows, reflections and 4× multisampling; ``offscreen_samples`` (multisamples of the
+    off-screen buffer) overrides the multisampling either way, None keeping scene.xml's (or pretty's).
+    One GL context per image size, made on first use and reused.
+    """
+
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        data: mujoco.MjData,
+        *,
+        wrist_camera_id: int,
+        outside_camera_id: int,
+        pretty: bool = False,
+        offscreen_samples: int | None = None,
+    ) -> None:
+        if offscreen_samples is not None and offscreen_samples < 0:
+            raise ValueError(f"offscreen_samples must be a non-negative integer, got {offscreen_samples!r}")
+        self.model, self.data = model, data
+        self.wrist_camera_id, self.outside_camera_id = wrist_camera_id, outside_camera_id
+        self.pretty = pretty
+        if pretty:
+            model.vis.quality.shadowsize = _SHADOW_SIZE_PRETTY
+            model.vis.quality.offsamples = _MULTISAMPLES_PRETTY
+        if offscreen_samples is not None:
+            model.vis.quality.offsamples = int(offscreen_samples)
+        self._contexts: dict[tuple[int, int], mujoco.Renderer] = {}
+
+    def _context(self, width: int, height: int) -> mujoco.Renderer:
+        """The Renderer (GL context + framebuffer) of this image size, created on first use and reused."""
+        key = (int(width), int(height))
+        renderer = self._contexts.get(key)
+        if renderer is None:
+            vis = self.model.vis.global_
+            vis.offwidth, vis.offheight = max(vis.offwidth, key[0]), max(vis.offheight, key[1])
+            try:
+                renderer = mujoco.Renderer(self.model, height=key[1], width=key[0])
+            except mujoco.FatalError as exc:
+                raise RenderError(
+                    f"cannot create an off-screen OpenGL context ({exc}). This happens when mujoco was "
+                    "imported, with MUJOCO_GL unset, before vsredund.sim.mujoco: set MUJOCO_GL=egl in "
+                    "the environment, or import vsredund.sim.mujoco first"
+                ) from exc
+            flags = renderer.scene.flags
+            flags[mujoco.mjtRndFlag.mjRND_SHADOW] = self.pretty
+            flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = self.pretty
+            self._contexts[key] = renderer
+        return renderer
+
+    def wrist(self, fovy_deg: float, width: int, height: int) -> NDArray[np.uint8]:
+        """The wrist camera's image (uint8 RGB, height×width×3, row 0 at the top)."""
+        self.model.cam_fovy[self.wrist_camera_id] = fovy_deg
+        renderer = self._context(width, height)
+        renderer.update_scene(self.data, camera=self.wrist_camera_id)
+        return renderer.render()
+
+    def outside(self, width: int, height: int) -> NDArray[np.uint8]:
+        """A view of arm and target from scene.xml's fixed camera ``outside`` (uint8 RGB, H×W×3)."""
+        renderer = self._context(width, height)
+        renderer.update_scene(self.data, camera=self.outside_camera_id)
+        return renderer.render()
+
+    def close(self) -> None:
+        """Free the GL contexts now rather than at garbage collection."""
+        for renderer in self._contexts.values():
+            renderer.close()
+        self._contexts.clear()
+
+
+def render_views(
+    robot_name: str,
+    q: NDArray[np.float64] | None,
+    T_world_target: NDArray[np.float64] | None,
+    target_side_m: float | None,
+    fovy_deg: float,
+    width: int,
+    height: int,
+    out_dir: str | Path,
+    *,
+    pretty: bool = False,
+) -> list[Path]:
+    """Write the wrist image and an outside view of ``robot_name`` at q as PNGs; return their paths.
+
+    ``None`` for q, the target pose or its side means the robot.toml defaults (home, default board).
+    Files: ``<out_dir>/<robot>_wrist.png`` and ``<out_dir>/<robot>_outside.png`` (same width×height).
+    """
+    # simulator.py imports this module for ArmRenderer: import it back only when called
+    from vsredund.sim.mujoco.simulator import MujocoArm
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    with MujocoArm(robot_name, pretty=pretty) as arm:
+        desc = arm.description
+        arm.set_target(
+            desc.T_world_target if T_world_target is None else np.asarray(T_world_target, dtype=np.float64),
+            desc.target_side_m if target_side_m is None else target_side_m,
+        )
+        arm.set_q(desc.q_home if q is None else q)
+        images = {
+            "wrist": arm.render_wrist(fovy_deg, width, height),
+            "outside": arm.render_outside(width, height),
+        }
+    paths = []
+    for view, image in images.items():
+        path = out / f"{desc.name}_{view}.png"
+        if not cv2.imwrite(str(path), cv2.cvtColor(image, cv2.COLOR_RGB2BGR)):
+            raise OSError(f"cannot write {path}")
+        paths.append(path)
+    return paths
