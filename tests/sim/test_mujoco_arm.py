@@ -10,6 +10,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 from dataclasses import replace
 from pathlib import Path
 
+import mujoco
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -184,6 +185,16 @@ def test_step_period_must_be_a_multiple_of_the_physics_step() -> None:
     arm = MujocoArm("ur5")
     with pytest.raises(ValueError, match="multiple"):
         arm.step_dynamic(np.zeros(arm.n), 0.0015)
+
+
+def test_offscreen_samples_is_a_constructor_argument() -> None:
+    """None keeps scene.xml's multisampling; a value replaces it before any GL context exists."""
+    desc = load_description("ur5")
+    scene_samples = mujoco.MjModel.from_xml_path(str(desc.scene_path)).vis.quality.offsamples
+    assert MujocoArm(desc).model.vis.quality.offsamples == scene_samples
+    assert MujocoArm(desc, offscreen_samples=scene_samples + 3).model.vis.quality.offsamples == scene_samples + 3
+    with pytest.raises(ValueError, match="offscreen_samples"):
+        MujocoArm(desc, offscreen_samples=-1)
 
 
 def test_render_views_writes_two_pngs(tmp_path: Path) -> None:

@@ -7,6 +7,8 @@ from pathlib import Path
 
 from vsredund.cli_util import EXIT_OK, EXIT_USAGE
 
+__all__ = ["ORDER", "register"]
+
 ORDER = 10
 
 
