@@ -135,7 +135,7 @@ def test_image_only_options_need_rendered_features(vision, depth, message):
 
 
 def test_occluder_is_out_of_sight_until_placed():
-    from vsredund.sim.mujoco_arm import MujocoArm
+    from vsredund.sim.mujoco import MujocoArm
 
     with MujocoArm("panda") as arm:
         before = arm.render_wrist(60.0, 160, 120).copy()
@@ -151,7 +151,6 @@ def test_occluder_is_out_of_sight_until_placed():
 def test_supersampled_antialiasing_is_a_box_filter_of_the_larger_render(tmp_path):
     """[vision] antialiasing = "supersample": the wrist image is the 2×2 mean of a 2× larger render, and the
     corners detected on it stay sub-pixel accurate."""
-    import dataclasses
 
     from vsredund.build import build_loop
     from vsredund.config import load_scenario

@@ -26,7 +26,7 @@ from vsredund.vision.tasks import PointFeatureTask
 
 if TYPE_CHECKING:  # adapters imported lazily below: a free-camera build never loads them
     from vsredund.robot.kinematics import ArmKinematics
-    from vsredund.sim.mujoco_arm import MujocoArm
+    from vsredund.sim.mujoco import MujocoArm
     from vsredund.vision.camera import PinholeCamera
     from vsredund.vision.source import FeatureSource as FeatureSourceContract
 
@@ -225,15 +225,15 @@ def build_arm_loop(scenario: Scenario) -> ServoLoop:
     sim = None
     rendered = scenario.features is FeatureSource.RENDERED
     if scenario.robot.mode is RobotMode.DYNAMIC or rendered:
-        from vsredund.sim.mujoco_arm import MujocoArm
+        from vsredund.sim.mujoco import MujocoArm
 
-        sim = MujocoArm(kin.description)
+        samples = None
         if rendered:
             # antialiasing of the wrist image: the measured trade-offs are in vision/rendered.py
             from vsredund.vision.rendered import MSAA_SAMPLES
 
-            msaa = scenario.vision.antialiasing is Antialiasing.MSAA
-            sim.model.vis.quality.offsamples = MSAA_SAMPLES if msaa else 0
+            samples = MSAA_SAMPLES if scenario.vision.antialiasing is Antialiasing.MSAA else 0
+        sim = MujocoArm(kin.description, offscreen_samples=samples)
         sim.set_target(T_world_target, scenario.target.side_m)
     source: FeatureSourceContract = AnalyticFeatures(corners)
     extra_metrics: dict[str, float] = {}

@@ -7,6 +7,8 @@ from pathlib import Path
 
 from vsredund.cli_util import EXIT_OK, EXIT_USAGE
 
+__all__ = ["ORDER", "register"]
+
 ORDER = 10
 
 
@@ -18,7 +20,7 @@ def _cmd_render(args: argparse.Namespace) -> int:
     if not scenario.plant.is_arm:
         print(f"vsredund: error: {scenario.name} is a free-camera scenario: there is no scene to render")
         return EXIT_USAGE
-    from vsredund.sim.mujoco_arm import render_views
+    from vsredund.sim.mujoco import render_views
 
     _, q_start, T_world_target = arm_start(scenario)  # the start configuration exactly as `run` solves it
     cam = scenario.camera

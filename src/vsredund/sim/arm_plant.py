@@ -4,7 +4,7 @@ Kinematics (camera pose, J_cam) always come from Pinocchio (:class:`vsredund.rob
 the plant integrates q in one of two modes:
 
 - ``kinematic``: q ← q + q̇·dt, exact for a joint velocity held over the period; no physics.
-- ``dynamic``: MuJoCo physics (:class:`vsredund.sim.mujoco_arm.MujocoArm`) with gravity compensation and
+- ``dynamic``: MuJoCo physics (:class:`vsredund.sim.mujoco.MujocoArm`) with gravity compensation and
   joint-velocity servos tracking q̇ over the period, as a robot's low-level velocity controller would.
 
 Where the features come from is a separate :class:`FeatureSource` (analytic projection here, rendered
@@ -32,7 +32,7 @@ from vsredund.vision.source import Features, FeatureSource
 
 if TYPE_CHECKING:
     from vsredund.robot.kinematics import ArmKinematics
-    from vsredund.sim.mujoco_arm import MujocoArm
+    from vsredund.sim.mujoco import MujocoArm
     from vsredund.vision.camera import PinholeCamera
 
 
@@ -66,9 +66,9 @@ class ArmLinks:
         self._frames: tuple[list[str], list[int], Any] | None = None
 
     def meshes(self) -> list[LinkMesh]:
-        """Read from the MuJoCo model (:mod:`vsredund.sim.link_meshes`): the plant's simulator when there is
+        """Read from the MuJoCo model (:mod:`vsredund.sim.mujoco.link_meshes`): the plant's simulator when there is
         one, else one built for the purpose and closed. Fixes the links :meth:`poses` reports."""
-        from vsredund.sim.link_meshes import arm_link_meshes  # imports mujoco: only when meshes are wanted
+        from vsredund.sim.mujoco.link_meshes import arm_link_meshes  # imports mujoco: only when meshes are wanted
 
         meshes = arm_link_meshes(self.sim if self.sim is not None else self.kin.description)
         self._frames = self._resolve(list(dict.fromkeys(mesh.link for mesh in meshes)))

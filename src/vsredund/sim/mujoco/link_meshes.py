@@ -13,16 +13,19 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
+import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
 from vsredund.plant import LinkMesh
-
-# mujoco through mujoco_arm, which chooses the headless GL backend before mujoco is first imported
-from vsredund.sim.mujoco_arm import ROBOT_PREFIX, MujocoArm, mujoco
+from vsredund.sim.mujoco.rotations import rotation_from_quat
+from vsredund.sim.mujoco.scene import ROBOT_PREFIX
+from vsredund.sim.mujoco.simulator import MujocoArm
 
 if TYPE_CHECKING:
     from vsredund.robot.description import RobotDescription
+
+__all__ = ["arm_link_meshes", "model_link_meshes"]
 
 
 def _box(half: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
@@ -44,9 +47,7 @@ def _box(half: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.int
 
 def _pose(pos: NDArray[np.float64], quat: NDArray[np.float64]) -> NDArray[np.float64]:
     T = np.eye(4)
-    R = np.empty(9)
-    mujoco.mju_quat2Mat(R, np.asarray(quat, dtype=np.float64))
-    T[:3, :3] = R.reshape(3, 3)
+    T[:3, :3] = rotation_from_quat(quat)
     T[:3, 3] = pos
     return T
 
@@ -69,9 +70,9 @@ def model_link_meshes(model: mujoco.MjModel, prefix: str = ROBOT_PREFIX) -> list
             vertices, faces = _box(model.geom_size[g].astype(np.float64))
         else:
             continue
-        rgb = tuple(round(255 * float(c)) for c in model.geom_rgba[g][:3])
+        r, gr, b = (round(255 * float(c)) for c in model.geom_rgba[g][:3])
         T = _pose(model.geom_pos[g], model.geom_quat[g])
-        out.append(LinkMesh(body[len(prefix) :], vertices, faces, T, rgb))  # type: ignore[arg-type]
+        out.append(LinkMesh(body[len(prefix) :], vertices, faces, T, (r, gr, b)))
     return out
 
 
