@@ -1,9 +1,12 @@
 """`vsredund check [NAME|PATH ...] [--quick] [--jobs N] [--update] [--report DIR] [--golden DIR]`.
 
 Runs scenarios (every bundled one by default), compares their metrics with the golden files
-(``tests/golden/<scenario name>.json``, see :mod:`vsredund.check` for the format) and prints a table
-(scenario, metric, expected, measured, verdict), one progress line per finished scenario on stderr, each
-scenario's wall time, and every regression with what moved and by how much.
+(``tests/golden/<scenario name>.json``, see :mod:`vsredund.check.golden` for the format and
+:mod:`vsredund.check.compare` for the rules) and prints one line per scenario as it finishes (status and wall
+time). On a failure it adds the failing scenarios' metric table (scenario, metric, expected, measured,
+verdict), every regression with what moved and by how much, and a command that would accept the change
+(``--update``, with the scenario's bundled name or, for a user's own file, its path). ``-v`` prints every
+metric of every scenario and a summary table.
 
 Exit codes: 0 everything matches (or ``--update`` rewrote the golden files); 1 a metric regressed, a
 scenario has no golden file, or a run crashed; 2 bad input (unknown scenario, invalid scenario or golden file).
@@ -12,10 +15,15 @@ scenario has no golden file, or a run crashed; 2 bad input (unknown scenario, in
 from __future__ import annotations
 
 import argparse
+import shlex
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from vsredund.cli_util import EXIT_FAILED, EXIT_OK
+
+if TYPE_CHECKING:
+    from vsredund.check import ScenarioReport, Target
 
 ORDER = 10
 
@@ -38,6 +46,31 @@ def _shown(path: str | Path) -> str:
         return str(path)
 
 
+def _rerun_hint(target: Target, args: argparse.Namespace, *extra: str) -> str:
+    """A command that selects this very scenario again: its bundled name, else its path (a user's own file)."""
+    words = ["vsredund", "check", target.bundled_as or _shown(target.path)]
+    if args.golden is not None:
+        words += ["--golden", _shown(args.golden)]
+    return shlex.join([*words, *extra])
+
+
+def _print_details(s: ScenarioReport, target: Target, args: argparse.Namespace) -> None:
+    from vsredund import check as chk
+
+    if s.status == chk.ERROR:
+        print(f"ERROR {s.name}: the run failed: {s.error}")
+        print(f"  reproduce: `{shlex.join(['vsredund', 'run', target.bundled_as or _shown(target.path)])}`")
+    elif s.status == chk.NO_EXPECTATION:
+        hint = _rerun_hint(target, args, "--update")
+        print(f"NO EXPECTATION {s.name}: no {_shown(s.golden_path)}; create it with `{hint}` and review it")
+    elif s.regressions:
+        verb = "moved (golden updated)" if s.updated else "REGRESSION"
+        for r in s.regressions:
+            print(f"{verb} {s.name}: {r.message()}")
+        if not s.updated:
+            print(f"  if the change is intended: `{_rerun_hint(target, args, '--update')}`, then review the diff")
+
+
 def _cmd_check(args: argparse.Namespace) -> int:
     from vsredund import check as chk
 
@@ -46,13 +79,8 @@ def _cmd_check(args: argparse.Namespace) -> int:
         print("vsredund check: no scenario selected", file=sys.stderr)
         return EXIT_OK
 
-    def progress(rep: chk.ScenarioReport, done: int, total: int) -> None:
-        what = rep.status
-        if rep.status == chk.FAIL:
-            what += " (" + ", ".join(r.metric for r in rep.regressions) + ")"
-        if rep.updated:
-            what += ", golden updated"
-        print(f"[{done}/{total}] {rep.name}: {what} in {rep.wall_time_s:.2f} s", file=sys.stderr, flush=True)
+    def progress(rep: ScenarioReport, done: int, total: int) -> None:
+        print(f"[{done}/{total}] {chk.status_line(rep)}", flush=True)
 
     print(
         f"vsredund check: {len(targets)} scenario(s), {args.jobs} job(s)"
@@ -62,26 +90,22 @@ def _cmd_check(args: argparse.Namespace) -> int:
     )
     report = chk.check(targets, jobs=args.jobs, update=args.update, golden=args.golden, on_done=progress)
 
-    print(chk.metric_table(report))
-    print()
-    print(chk.summary_table(report))
-    print()
-    for s in report.scenarios:
+    # Details only where they are needed: every metric with -v, else the metrics of the scenarios that failed.
+    shown = report.scenarios if args.verbose else [s for s in report.scenarios if s.failed]
+    if shown:
+        print()
+        print(chk.metric_table(shown))
+    if args.verbose:
+        print()
+        print(chk.summary_table(report))
+    if shown:
+        print()
+    for s, target in zip(report.scenarios, targets, strict=True):
         for w in s.warnings:
             print(f"warning: {w}")
         if s.updated:
             print(f"wrote {_shown(s.golden_path)} (review the diff)")
-        if s.status == chk.ERROR:
-            print(f"ERROR {s.name}: the run failed: {s.error}")
-        elif s.status == chk.NO_EXPECTATION:
-            print(
-                f"NO EXPECTATION {s.name}: no {_shown(s.golden_path)}; "
-                f"run `vsredund check {s.name} --update` and review it"
-            )
-        elif s.regressions:
-            verb = "moved (golden updated)" if s.updated else "REGRESSION"
-            for r in s.regressions:
-                print(f"{verb} {s.name}: {r.message()}")
+        _print_details(s, target, args)
     if args.report is not None:
         for path in chk.write_reports(report, args.report):
             print(f"wrote {_shown(path)}")
@@ -131,5 +155,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=None,
         metavar="DIR",
         help="golden files folder, <DIR>/<scenario name>.json (default: the repository's tests/golden)",
+    )
+    p.add_argument(
+        "--verbose",
+        "-v",
+        action="store_true",
+        help="print every metric of every scenario and a summary table (default: one line per scenario, "
+        "details of failures only)",
     )
     p.set_defaults(func=_cmd_check)

@@ -1,0 +1,76 @@
+"""Golden files: malformed ones are refused with the file, the metric and what is expected; the review
+format has one metric per line and reads back to the same object."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from vsredund import check as chk
+from vsredund.scenario import scenario_paths
+
+
+@pytest.mark.parametrize(
+    ("spec", "message"),
+    [
+        ({"value": 412, "tol": 2}, "'iterations': unknown key(s) tol"),
+        (412, "'iterations' must be an object"),
+        ({"note": "only a note"}, "'iterations' needs one of equals, value, min, max or ignore"),
+        ({"equals": 412, "abs": 2}, "equals cannot be combined"),
+        ({"abs": 2, "max": 3}, "abs/rel need a value"),
+        ({"value": "412"}, "value must be a number, got '412'"),
+        ({"value": 412, "abs": -1}, "abs must be >= 0, got -1"),
+        ({"ignore": False}, "ignore must be true"),
+    ],
+)
+def test_a_malformed_spec_names_the_file_and_metric(tmp_path, spec, message):
+    path = tmp_path / "paper-case2b.json"
+    path.write_text(json.dumps({"metrics": {"iterations": spec}}), encoding="utf-8")
+    with pytest.raises(chk.GoldenError) as exc:
+        chk.load_golden(path, "paper-case2b")
+    assert str(path) in str(exc.value) and message in str(exc.value)
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("{not json", "not a readable JSON file"),
+        ('{"metrics": []}', 'expected an object with a "metrics" object'),
+        ('{"scenario": "other", "metrics": {}}', "\"scenario\" is 'other', expected 'paper-case2b'"),
+        ('{"quick": "yes", "metrics": {}}', '"quick" must be true or false'),
+    ],
+)
+def test_a_malformed_file_is_refused(tmp_path, text, message):
+    path = tmp_path / "paper-case2b.json"
+    path.write_text(text, encoding="utf-8")
+    with pytest.raises(chk.GoldenError) as exc:
+        chk.load_golden(path, "paper-case2b")
+    assert str(path) in str(exc.value) and message in str(exc.value)
+
+
+def test_no_file_is_no_expectation(tmp_path):
+    assert chk.load_golden(tmp_path / "absent.json", "absent") is None
+
+
+def test_format_golden_has_one_metric_per_line_and_reads_back(tmp_path):
+    golden = {
+        "scenario": "x",
+        "plant": "free-camera",
+        "kind": chk.DETERMINISTIC,
+        "metrics": {"converged": {"equals": True}, "iterations": {"value": 412, "abs": 2, "note": "ü"}},
+    }
+    text = chk.format_golden(golden)
+    assert '    "iterations": {"value": 412, "abs": 2, "note": "ü"}\n' in text
+    assert json.loads(text) == golden
+    path = tmp_path / "x.json"
+    assert chk.write_golden(path, golden) is True
+    assert chk.load_golden(path, "x") == golden
+    assert chk.write_golden(path, golden) is False  # same text: the file is left alone
+
+
+def test_every_bundled_scenario_has_a_valid_golden_file():
+    missing = [t.name for t in chk.select_targets([]) if t.golden is None]
+    assert not missing, f"no tests/golden/<name>.json for {missing}: run `vsredund check NAME --update` and review it"
+    stray = {p.stem for p in chk.golden_dir().glob("*.json")} - set(scenario_paths())
+    assert not stray, f"golden files without a bundled scenario: {sorted(stray)}"
