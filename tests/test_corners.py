@@ -14,9 +14,9 @@ from vsredund.vision.corners import (
     CornerDetectorParams,
     CornerTracker,
     DetectionFailure,
-    corrupt,
     detect_square_corners,
 )
+from vsredund.vision.corrupt import corrupt
 from vsredund.vision.synthetic import fill_convex_polygon, fill_disc, project_square, render_square
 
 SIDE_M = 0.1
@@ -284,7 +284,7 @@ def _distractor_away(image, corners_px):
 
 @pytest.mark.parametrize(("width_px", "height_px"), [(320, 240), (640, 480)])
 def test_the_window_search_gives_the_whole_image_answer_and_is_taken_when_tracking(width_px, height_px, monkeypatch):
-    import vsredund.vision.corners as corners_module
+    import vsredund.vision.corners.detect as corners_module
 
     whole_searches = []
     detect_whole = corners_module._detect_whole
@@ -314,7 +314,7 @@ def test_with_a_reference_every_failure_still_reports_the_whole_image_reason(cas
 
 
 def test_a_blob_cut_by_the_window_or_a_jump_sends_the_search_to_the_whole_image(monkeypatch):
-    import vsredund.vision.corners as corners_module
+    import vsredund.vision.corners.detect as corners_module
 
     whole_searches = []
     detect_whole = corners_module._detect_whole

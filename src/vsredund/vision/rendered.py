@@ -22,7 +22,8 @@ from numpy.typing import NDArray
 
 from vsredund.errors import ServoStop
 from vsredund.vision.camera import PinholeCamera
-from vsredund.vision.corners import CornerTracker, DetectionFailure, corrupt, detect_square_corners
+from vsredund.vision.corners import CornerTracker, DetectionFailure, detect_square_corners
+from vsredund.vision.corrupt import corrupt
 from vsredund.vision.features import MIN_DEPTH_M
 from vsredund.vision.pose import estimate_square_pose
 from vsredund.vision.source import Features
