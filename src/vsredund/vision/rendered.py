@@ -14,7 +14,7 @@ real system must; the true depths are then kept beside them for ``depth_error_mm
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import cv2
 import numpy as np
@@ -39,8 +39,29 @@ _ROI_MARGIN_PX = 4.0
 # An estimated pose that reprojects worse than this (RMS, px) does not explain the corners: stop.
 _MAX_POSE_REPROJECTION_RMS_PX = 2.0
 
-if TYPE_CHECKING:
-    from vsredund.sim.mujoco_arm import MujocoArm
+
+class WristRenderer(Protocol):
+    """What this module needs of a simulator (:class:`vsredund.sim.mujoco_arm.MujocoArm` is one): the arm
+    placed, the wrist camera rendered and located, the occluder moved. Nothing else of the simulator is read,
+    so a test may stand in for it with any object that has these methods (only those it calls)."""
+
+    def set_q(self, q: NDArray[np.float64]) -> None:
+        """Place the arm at joint positions q [rad]."""
+        ...
+
+    def render_wrist(self, fovy_deg: float, width: int, height: int) -> NDArray[np.uint8]:
+        """The wrist camera's uint8 RGB image, height×width×3, row 0 at the top."""
+        ...
+
+    def camera_pose(self) -> NDArray[np.float64]:
+        """T_world_cam (vision convention: x right, y down, z forward) at the current state."""
+        ...
+
+    def place_occluder(
+        self, center_world: NDArray[np.float64], normal_world: NDArray[np.float64], radius_m: float
+    ) -> None:
+        """Put the occluder disc of ``radius_m`` at ``center_world`` [m], its face normal to ``normal_world``."""
+        ...
 
 
 # Antialiasing of the wrist image ([vision] antialiasing). Without it an axis-aligned edge (the desired pose
@@ -59,7 +80,7 @@ MSAA_SAMPLES = 4  # the software rasteriser gives offsamples = 1, 2, 4 and 8 the
 SUPERSAMPLE = 2
 
 
-def render_wrist_image(sim: MujocoArm, camera: PinholeCamera, supersample: int = 1) -> NDArray[np.uint8]:
+def render_wrist_image(sim: WristRenderer, camera: PinholeCamera, supersample: int = 1) -> NDArray[np.uint8]:
     """The wrist image at the camera's resolution; rendered `supersample`× larger and averaged down if > 1."""
     if supersample == 1:
         return sim.render_wrist(camera.fovy_deg, camera.width_px, camera.height_px)
@@ -68,11 +89,11 @@ def render_wrist_image(sim: MujocoArm, camera: PinholeCamera, supersample: int =
 
 
 class RenderedFeatures:
-    """A :class:`vsredund.sim.arm_plant.FeatureSource` that renders the wrist camera and detects the square."""
+    """A :class:`vsredund.vision.source.FeatureSource` that renders the wrist camera and detects the square."""
 
     def __init__(
         self,
-        sim: MujocoArm,
+        sim: WristRenderer,
         camera: PinholeCamera,
         corners_target: NDArray[np.float64],
         s_reference: NDArray[np.float64],
@@ -201,7 +222,7 @@ class RenderedFeatures:
 
 
 def teach_desired(
-    sim: MujocoArm,
+    sim: WristRenderer,
     camera: PinholeCamera,
     q_goal: NDArray[np.float64],
     s_nominal: NDArray[np.float64],
