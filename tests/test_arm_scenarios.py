@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from vsredund.cli import main
+from vsredund.errors import ServoStop
 from vsredund.metrics import compute_metrics
-from vsredund.plant import ServoStop
 from vsredund.scenario import load_scenario, scenario_paths
 
 ARM_KINEMATIC = ["panda-case2b", "panda-case3e", "ur5-case2b", "ur5-case3e", "ur5-classic", "panda-classic"]

@@ -178,7 +178,7 @@ def test_a_quadrilateral_that_is_not_the_square_stops_the_run():
     not servoed on: no square of the known side explains the corners, so the target counts as lost."""
     import pytest
 
-    from vsredund.plant import ServoStop
+    from vsredund.errors import ServoStop
     from vsredund.spatial import pose_from_vector
     from vsredund.vision.camera import PinholeCamera
     from vsredund.vision.features import square_corners
