@@ -19,6 +19,7 @@ import numpy as np
 
 from vsredund.control.controller import ControllerConfig, Law, Projector
 from vsredund.control.gains import GainSchedule
+from vsredund.control.switching import Switch
 from vsredund.errors import ScenarioError
 from vsredund.vision.features import DepthMode
 
@@ -85,6 +86,9 @@ SCHEMA: dict[str, dict[str, Key]] = {
         ),
         "e0": _k("float", 0.1, "switching ends: lambda-bar = 0 below (eq 25)"),
         "e1": _k("float", 0.3, "switching starts: lambda-bar = 1 above (eq 25)"),
+        "switch": _k(
+            "choice", "paper", "lambda-bar of eq 25, or ViSP 3.5's raw sigmoid", choices=tuple(x.value for x in Switch)
+        ),
         "depth": _k(
             "choice",
             "current",
@@ -272,6 +276,7 @@ def parse_scenario(raw: dict[str, Any], source: str, path: Path | None = None) -
             gain_schedule=GainSchedule(ctrl["gain_schedule"]),
             e0=ctrl["e0"],
             e1=ctrl["e1"],
+            switch=ctrl["switch"],
         )
     except ValueError as exc:
         raise ScenarioError(f"{source}: [controller] {exc}") from None

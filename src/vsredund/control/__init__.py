@@ -19,7 +19,7 @@ from vsredund.control.secondary import (
     TaskContext,
     combined_velocity,
 )
-from vsredund.control.switching import adaptive_gain_factor, sigmoid, switch_weight
+from vsredund.control.switching import Switch, adaptive_gain_factor, sigmoid, switch_weight, visp_switch_weight
 
 __all__ = [
     "KERNEL_RTOL",
@@ -33,6 +33,7 @@ __all__ = [
     "Projector",
     "RedundancyController",
     "SecondaryTask",
+    "Switch",
     "TaskContext",
     "adaptive_gain_factor",
     "blend_law",
@@ -48,4 +49,5 @@ __all__ = [
     "sigmoid",
     "switch_weight",
     "switched_projector",
+    "visp_switch_weight",
 ]

@@ -28,7 +28,7 @@ from vsredund.control.projectors import (
     switched_projector,
 )
 from vsredund.control.secondary import SecondaryTask, TaskContext, combined_velocity
-from vsredund.control.switching import check_thresholds, switch_weight
+from vsredund.control.switching import Switch, check_thresholds, switch_weight
 
 
 class Law(StrEnum):
@@ -51,11 +51,14 @@ class ControllerConfig:
     gain_schedule: GainSchedule = GainSchedule.CONSTANT
     e0: float = 0.1  # end of the switching interval of eq 25 (λ̄ = 0 below)
     e1: float = 0.3  # start of the switching interval of eq 25 (λ̄ = 1 above)
+    # λ̄ of eq 25 (PAPER) or ViSP 3.5's un-rescaled sigmoid (VISP); it weighs eq 24, 27 and 30 alike
+    switch: Switch = Switch.PAPER
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "law", Law(self.law))
         object.__setattr__(self, "projector", Projector(self.projector))
         object.__setattr__(self, "gain_schedule", GainSchedule(self.gain_schedule))
+        object.__setattr__(self, "switch", Switch(self.switch))
         if not (math.isfinite(self.gain) and self.gain > 0.0):
             raise ValueError(f"gain must be a positive finite number, got {self.gain}")
         check_thresholds(self.e0, self.e1)
@@ -97,7 +100,7 @@ class RedundancyController:
         n = J.shape[1]
 
         error_norm = float(np.linalg.norm(e))
-        weight = switch_weight(error_norm, cfg.e0, cfg.e1)
+        weight = switch_weight(error_norm, cfg.e0, cfg.e1, cfg.switch)
         gain = scheduled_gain(cfg.gain_schedule, cfg.gain, error_norm, weight)
 
         law_weight = {Law.CLASSIC: 0.0, Law.NORM: 1.0, Law.BLEND: weight}[cfg.law]

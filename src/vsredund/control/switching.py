@@ -1,8 +1,29 @@
-"""The switching weight λ̄(‖e‖) (eq 25, 26) and the adaptive gain β(‖e‖) (eq 30). Scalars only."""
+"""The switching weight λ̄(‖e‖) (eq 25, 26) and the adaptive gain β(‖e‖) (eq 30). Scalars only.
+
+Two variants of the weight (:class:`Switch`):
+
+* ``PAPER``: eq 25 as written, the sigmoid of eq 26 rescaled so that λ̄(e0) = 0 and λ̄(e1) = 1 exactly.
+* ``VISP``: what ViSP 3.5's ``vpServo::computeProjectionOperators`` (used by ``secondaryTask(…, true)``)
+  does: the sigmoid of eq 26 *without* the rescaling, so the weight jumps from 0 to λ(e0) = 1/(1 + e⁶)
+  ≈ 0.00247 at e0 and from λ(e1) ≈ 0.99753 to 1 at e1. ViSP also hard-codes e0 = 0.1, e1 = 0.7 there;
+  here e0 and e1 stay those of the configuration (the paper's Fig. 1 varies e1), so reproducing a ViSP run
+  takes ``switch = "visp"`` together with e0 = 0.1, e1 = 0.7 (:data:`VISP_E0`, :data:`VISP_E1`).
+"""
 
 from __future__ import annotations
 
 import math
+from enum import StrEnum
+
+
+class Switch(StrEnum):
+    PAPER = "paper"  # λ̄ of eq 25: the rescaled sigmoid, continuous at e0 and e1
+    VISP = "visp"  # ViSP 3.5: the raw sigmoid of eq 26 inside [e0, e1], jumps of ≈ 0.25 % at both ends
+
+
+# The thresholds ViSP 3.5 hard-codes in vpServo::computeProjectionOperators (not configurable there).
+VISP_E0 = 0.1
+VISP_E1 = 0.7
 
 
 def check_thresholds(e0: float, e1: float) -> None:
@@ -25,17 +46,31 @@ _SIGMOID_AT_E0 = 1.0 / (1.0 + math.exp(6.0))
 _SIGMOID_AT_E1 = 1.0 / (1.0 + math.exp(-6.0))
 
 
-def switch_weight(error_norm: float, e0: float, e1: float) -> float:
-    """λ̄(‖e‖) of eq 25: 1 above e1, 0 below e0, the sigmoid of eq 26 rescaled to [0, 1] between.
+def switch_weight(error_norm: float, e0: float, e1: float, switch: Switch = Switch.PAPER) -> float:
+    """λ̄(‖e‖) of eq 25: 1 above e1, 0 below e0, the sigmoid of eq 26 between.
 
-    The rescaling (λ − λ0)/(λ1 − λ0) makes λ̄ exactly 0 at e0 and exactly 1 at e1, so λ̄ is
-    continuous (eq 25 with eq 26 as the issue specifies).
+    PAPER: the rescaling (λ − λ0)/(λ1 − λ0) of eq 25 makes λ̄ exactly 0 at e0 and exactly 1 at e1, so λ̄
+    is continuous. VISP: the sigmoid as is (:func:`visp_switch_weight`).
     """
+    if switch is Switch.VISP:
+        return visp_switch_weight(error_norm, e0, e1)
     if error_norm > e1:
         return 1.0
     if error_norm < e0:
         return 0.0
     return (sigmoid(error_norm, e0, e1) - _SIGMOID_AT_E0) / (_SIGMOID_AT_E1 - _SIGMOID_AT_E0)
+
+
+def visp_switch_weight(error_norm: float, e0: float = VISP_E0, e1: float = VISP_E1) -> float:
+    """ViSP 3.5's weight of P_‖e‖: 1 above e1, 0 below e0, λ(‖e‖) of eq 26 on [e0, e1] (both ends included).
+
+    Not rescaled, so it is discontinuous: 0 → 0.00247 at e0 and 0.99753 → 1 just above e1.
+    """
+    if error_norm > e1:
+        return 1.0
+    if error_norm < e0:
+        return 0.0
+    return sigmoid(error_norm, e0, e1)
 
 
 def adaptive_gain_factor(error_norm: float, weight: float) -> float:
