@@ -1,19 +1,27 @@
-"""`vsredund replay FILE.rrd`: open a recording in the Rerun viewer shipped with rerun-sdk.
+"""`vsredund replay FILE.rrd [--web [--port N]]`: open a recording in the Rerun viewer shipped with rerun-sdk.
 
-Where no display exists (Linux without DISPLAY or WAYLAND_DISPLAY) it says where the file is and the exact
-command to open it on another machine, and exits 1; a missing file exits 2.
+Where no display exists (Linux without DISPLAY or WAYLAND_DISPLAY) it says where the file is, the exact
+command to open it on another machine and the `--web` alternative, and exits 1. With `--web` it serves the
+web viewer on 127.0.0.1 (see :mod:`vsredund.record.rerun_web`) until Ctrl-C. A missing file, or one that is
+not a Rerun recording, exits 2.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
-import shutil
 import subprocess
 import sys
 from pathlib import Path
 
 from vsredund.cli_util import EXIT_FAILED, EXIT_OK, EXIT_USAGE
+from vsredund.record.rerun_web import (
+    DEFAULT_WEB_PORT,
+    WebAddresses,
+    rerun_recording_problem,
+    serve_file,
+    viewer_command,
+)
 
 ORDER = 30
 
@@ -25,30 +33,27 @@ def display_available() -> bool:
     return True
 
 
-def viewer_command() -> list[str]:
-    """The `rerun` executable installed next to this Python (rerun-sdk's), else `python -m rerun_cli`."""
-    exe_dir = Path(sys.executable).parent
-    for name in ("rerun", "rerun.exe"):
-        candidate = exe_dir / name
-        if candidate.is_file() and os.access(candidate, os.X_OK):
-            return [str(candidate)]
-    found = shutil.which("rerun")
-    return [found] if found else [sys.executable, "-m", "rerun_cli"]
-
-
 def _cmd_replay(args: argparse.Namespace) -> int:
     path: Path = args.file
     if not path.is_file():
         what = "is a folder, not a file" if path.is_dir() else "does not exist"
         print(f"vsredund: error: {path} {what} (record one with: vsredund run NAME --rerun {path})", file=sys.stderr)
         return EXIT_USAGE
+    problem = rerun_recording_problem(path)
+    if problem is not None:
+        print(f"vsredund: error: {path} {problem}", file=sys.stderr)
+        return EXIT_USAGE
     path = path.resolve()
+    if args.web:
+        serve_file(path, WebAddresses(args.port))  # a bad or busy port: VsredundError, exit 2
+        return EXIT_OK
     if not display_available():
         print(
             f"vsredund: no display here (neither DISPLAY nor WAYLAND_DISPLAY is set), so the viewer cannot open.\n"
             f"  recording: {path}\n"
             f"  copy it to a machine with a display and run:  rerun {path.name}\n"
-            f"  (rerun comes with `pip install rerun-sdk`; use the same version, {_sdk_version()})",
+            f"  (rerun comes with `pip install rerun-sdk`; use the same version, {_sdk_version()})\n"
+            f"  or serve it to a browser from here: vsredund replay {path} --web",
             file=sys.stderr,
         )
         return EXIT_FAILED
@@ -78,4 +83,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         description="Open a recording written by `vsredund run NAME --rerun FILE.rrd` in the Rerun viewer.",
     )
     p.add_argument("file", type=Path, metavar="FILE.rrd", help="the recording to open")
+    p.add_argument("--web", action="store_true", help="serve the web viewer on 127.0.0.1 (e.g. over an SSH tunnel)")
+    p.add_argument(
+        "--port",
+        type=int,
+        default=DEFAULT_WEB_PORT,
+        metavar="N",
+        help=f"--web: HTTP port of the page, gRPC on N+1 (default {DEFAULT_WEB_PORT})",
+    )
     p.set_defaults(func=_cmd_replay)

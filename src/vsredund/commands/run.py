@@ -1,4 +1,5 @@
-"""`vsredund list` and `vsredund run NAME|PATH [--out DIR] [--plot] [--rerun FILE | --spawn | --connect ADDR]`."""
+"""`vsredund list` and `vsredund run NAME|PATH [--out DIR] [--plot] [--rerun FILE | --spawn | --connect ADDR |
+--serve [--port N]]`."""
 
 from __future__ import annotations
 
@@ -28,6 +29,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from vsredund.metrics import compute_metrics
     from vsredund.scenario import load_scenario, resolve_scenario
 
+    if args.serve:  # the same command, streaming to a web viewer on 127.0.0.1 that outlives the run
+        from vsredund.record.rerun_web import WebAddresses, serve_live
+
+        return serve_live(
+            lambda url: _cmd_run(argparse.Namespace(**{**vars(args), "serve": False, "connect": url})),
+            WebAddresses(args.port),
+        )
     if args.plot and args.out is None:
         print("vsredund: error: --plot needs --out DIR", file=sys.stderr)
         return EXIT_USAGE
@@ -83,4 +91,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     viewer.add_argument("--rerun", type=Path, default=None, metavar="FILE.rrd", help="record to a Rerun file")
     viewer.add_argument("--spawn", action="store_true", help="stream to a newly spawned Rerun viewer")
     viewer.add_argument("--connect", default=None, metavar="ADDR", help="stream to a running Rerun viewer")
+    viewer.add_argument("--serve", action="store_true", help="stream to a web viewer served on 127.0.0.1 (--port)")
+    p.add_argument("--port", type=int, default=9090, metavar="N", help="--serve: HTTP port, gRPC on N+1 (9090)")
     p.set_defaults(func=_cmd_run)
