@@ -13,6 +13,7 @@ from vsredund.config.enums import (
     PlantKind,
     Projector,
     RobotMode,
+    Switch,
 )
 from vsredund.config.fields import ConfigError, describe
 from vsredund.config.loader import (
@@ -53,6 +54,7 @@ __all__ = [
     "RobotMode",
     "Scenario",
     "SecondaryConfig",
+    "Switch",
     "TargetConfig",
     "VisionConfig",
     "describe",

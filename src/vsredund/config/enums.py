@@ -15,6 +15,7 @@ __all__ = [
     "PlantKind",
     "Projector",
     "RobotMode",
+    "Switch",
 ]
 
 
@@ -38,6 +39,11 @@ class Projector(StrEnum):
     CLASSIC = "classic"  # P_e, eq 2
     NORM = "norm"  # P_‖e‖, eq 9
     SWITCHED = "switched"  # P_λ, eq 24
+
+
+class Switch(StrEnum):
+    PAPER = "paper"  # λ̄ of eq 25: the rescaled sigmoid, continuous at e0 and e1
+    VISP = "visp"  # ViSP 3.5: the raw sigmoid of eq 26 inside [e0, e1], jumps of ≈ 0.25 % at both ends
 
 
 class GainSchedule(StrEnum):

@@ -33,6 +33,7 @@ from vsredund.config.enums import (
     PlantKind,
     Projector,
     RobotMode,
+    Switch,
 )
 from vsredund.config.fields import NON_NEGATIVE, POSITIVE, ConfigError, Range, Section, Vec6, internal, setting
 
@@ -84,6 +85,11 @@ class ControllerConfig(Section):
     )
     e0: float = setting(0.1, "switching ends: lambda-bar = 0 below (eq 25)", valid=NON_NEGATIVE)
     e1: float = setting(0.3, "switching starts: lambda-bar = 1 above (eq 25); e0 < e1")
+    switch: Switch = setting(
+        Switch.PAPER,
+        "lambda-bar of eq 25 (the rescaled sigmoid), or ViSP 3.5's raw sigmoid of eq 26 (jumps of 0.25 % at e0 "
+        "and e1; with e0 = 0.1, e1 = 0.7 it reproduces vpServo::secondaryTask(g, true))",
+    )
     depth: DepthChoice = setting(
         DepthChoice.CURRENT,
         "interaction matrix: L(s,Z), L(s*,Z*), their mean, or L(s,Z^) with Z^ from the square's pose "

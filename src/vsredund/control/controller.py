@@ -67,7 +67,7 @@ class RedundancyController:
         n = J.shape[1]
 
         error_norm = float(np.linalg.norm(e))
-        weight = switch_weight(error_norm, cfg.e0, cfg.e1)
+        weight = switch_weight(error_norm, cfg.e0, cfg.e1, cfg.switch)
         gain = scheduled_gain(cfg.gain_schedule, cfg.gain, error_norm, weight)
 
         law_weight = {Law.CLASSIC: 0.0, Law.NORM: 1.0, Law.BLEND: weight}[cfg.law]
