@@ -69,7 +69,7 @@ def test_controller_reports_the_selected_weight():
     assert steps["visp"].switch_weight == pytest.approx(1.0 / (1.0 + math.exp(3.0)), rel=1e-12)
     assert steps["paper"].switch_weight == pytest.approx((steps["visp"].switch_weight - AT_E0) / (AT_E1 - AT_E0))
     assert ControllerConfig().switch is Switch.PAPER
-    with pytest.raises(ValueError, match="'matlab' is not a valid Switch"):
+    with pytest.raises(ValueError, match=r"\[controller\] switch = 'matlab' is not one of 'paper', 'visp'"):
         ControllerConfig(switch="matlab")  # type: ignore[arg-type]
 
 
