@@ -18,11 +18,12 @@ from vsredund.control.joint_limits import GradientJointLimitAvoidance, Iterative
 from vsredund.control.secondary import ConstantJointVelocity, ConstantTwist, SecondaryTask
 from vsredund.errors import ScenarioError, UnreachableError
 from vsredund.plant import Plant
-from vsredund.servo import ServoLoop
+from vsredund.plugins import load_plugin
+from vsredund.servo import Controller, ServoLoop
 from vsredund.sim.free_camera import FreeCamera
 from vsredund.spatial import inverse, pose_from_vector
 from vsredund.vision.features import DepthMode, project_points, square_corners
-from vsredund.vision.tasks import PointFeatureTask
+from vsredund.vision.tasks import FeatureTask, PointFeatureTask
 
 if TYPE_CHECKING:  # adapters imported lazily below: a free-camera build never loads them
     from vsredund.robot.kinematics import ArmKinematics
@@ -46,6 +47,8 @@ def secondary_tasks(
         tasks.append(ConstantTwist(np.array(twist)))
     if scenario.secondary.joint_velocity is not None:
         tasks.append(ConstantJointVelocity(np.array(scenario.secondary.joint_velocity)))
+    for path in scenario.secondary.tasks:
+        tasks.append(load_plugin(scenario, "[secondary] tasks", path)(scenario))
     jl = scenario.joint_limits
     if jl is not None:
         if q_min is None or q_max is None:
@@ -98,11 +101,21 @@ def _servo_loop(
     extra_metrics: dict[str, float] | None = None,
 ) -> ServoLoop:
     """The loop settings every plant shares."""
-    jl = scenario.joint_limits
+    jl, ctrl = scenario.joint_limits, scenario.controller
+    controller: Controller = (
+        RedundancyController(ctrl, tasks)
+        if ctrl.custom is None
+        else load_plugin(scenario, "[controller] custom", ctrl.custom)(scenario, tasks)
+    )
+    task: FeatureTask = (
+        PointFeatureTask(s_star, Z_star, depth_mode(scenario))
+        if ctrl.feature_task is None
+        else load_plugin(scenario, "[controller] feature_task", ctrl.feature_task)(scenario)
+    )
     return ServoLoop(
         plant=plant,
-        controller=RedundancyController(scenario.controller, tasks),
-        task=PointFeatureTask(s_star, Z_star, depth_mode(scenario)),
+        controller=controller,
+        task=task,
         dt_s=scenario.dt_s,
         max_iterations=scenario.max_iterations,
         tolerance=scenario.tolerance,

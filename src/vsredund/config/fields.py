@@ -138,6 +138,8 @@ def type_text(tp: Any) -> str:
         text = "true | false"
     elif tp == Vec6:
         text = "6 numbers"
+    elif tp == tuple[str, ...]:
+        text = "list of strings"
     elif typing.get_origin(tp) is tuple:
         text = "list of numbers"
     else:
@@ -174,6 +176,10 @@ def _coerce(where: str, tp: Any, value: Any) -> Any:
         if not _finite_number(value):
             raise ConfigError(f"{where} must be a finite number, got {value!r}")
         return float(value)
+    if tp == tuple[str, ...]:
+        if not isinstance(value, list | tuple) or not all(isinstance(v, str) for v in value):
+            raise ConfigError(f"{where} must be a list of strings, got {_short(value)}")
+        return tuple(value)
     if typing.get_origin(tp) is tuple:
         six = tp == Vec6
         ok = isinstance(value, list | tuple) and all(_finite_number(v) for v in value)

@@ -16,6 +16,7 @@ loop needs are properties, computed the one way the code always has (runs stay b
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
@@ -47,6 +48,16 @@ __all__ = [
     "TargetConfig",
     "VisionConfig",
 ]
+
+
+_IMPORT_PATH = re.compile(r"^[A-Za-z_][\w.]*:[A-Za-z_]\w*$")
+
+
+def check_import_paths(section: Section, key: str, paths: tuple[str, ...]) -> None:
+    """Plug-ins are named 'package.module:attribute' (imported when the loop is built, see vsredund.plugins)."""
+    for path in paths:
+        if not _IMPORT_PATH.match(path):
+            section.fail(key, f"= {path!r} is not an import path 'package.module:attribute'")
 
 
 @dataclass(frozen=True)
@@ -96,7 +107,18 @@ class ControllerConfig(Section):
         "estimated on the detected corners (estimated: rendered features only)",
     )
 
+    feature_task: str | None = setting(
+        None, "your own main feature task instead of the image points: 'package.module:factory', factory(scenario)"
+    )
+    custom: str | None = setting(
+        None,
+        "your own controller (law/projector) instead of eq 24-31: 'package.module:factory', "
+        "factory(scenario, secondary_tasks)",
+    )
+
     def check(self) -> None:
+        check_import_paths(self, "feature_task", () if self.feature_task is None else (self.feature_task,))
+        check_import_paths(self, "custom", () if self.custom is None else (self.custom,))
         if not self.e0 < self.e1:  # eq 25 is undefined otherwise
             self.fail("e0", f"must be < e1, got e0 = {self.e0}, e1 = {self.e1}")
 
@@ -106,6 +128,12 @@ class SecondaryConfig(Section):
     TABLE = "secondary"
     velocity: Vec6 | None = setting(None, "g as a constant camera twist, camera frame", unit="m/s, deg/s")
     joint_velocity: tuple[float, ...] | None = setting(None, "arms: g as a constant joint velocity", unit="rad/s")
+    tasks: tuple[str, ...] = setting(
+        (), "your own secondary tasks: import paths 'package.module:factory', each called as factory(scenario)"
+    )
+
+    def check(self) -> None:
+        check_import_paths(self, "tasks", self.tasks)
 
     @property
     def twist_cam(self) -> tuple[float, ...] | None:

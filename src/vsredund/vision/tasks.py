@@ -39,7 +39,7 @@ class PointFeatureTask:
     def __init__(self, s_star: NDArray[np.float64], Z_star: NDArray[np.float64], depth_mode: DepthMode) -> None:
         self.s_star = s_star
         self.Z_star = Z_star
-        self.depth_mode = depth_mode
+        self.depth_mode = DepthMode(depth_mode)  # also accepts the strings "current", "desired", "mean"
         self._L_star = interaction_matrix(s_star, Z_star)  # L_s(s*, Z*), constant: computed once
 
     def compute_error(self, m: Measurement) -> NDArray[np.float64]:

@@ -1,0 +1,77 @@
+"""The README's "Python API" section, run as written: its python blocks in order in one namespace, with the
+blocks that start with a file-name comment (``# my_parts.py``, ``# my-case.toml: ...``) written to files first.
+A block naming a file also sees the classes defined before it (they are prepended), as the README says."""
+
+from __future__ import annotations
+
+import re
+import sys
+from pathlib import Path
+
+import pytest
+
+README = Path(__file__).resolve().parents[1] / "README.md"
+FENCE = re.compile(r"```(python|toml)\n(.*?)```", re.S)
+FILE_COMMENT = re.compile(r"^# ([\w.-]+\.(?:py|toml))\b")
+
+
+def _section(text: str, title: str) -> str:
+    start = text.index(f"## {title}\n")
+    end = text.find("\n## ", start + 1)
+    return text[start : end if end > 0 else len(text)]
+
+
+def test_the_python_api_section_runs(tmp_path, monkeypatch):
+    blocks = FENCE.findall(_section(README.read_text(encoding="utf-8"), "Python API"))
+    assert len(blocks) >= 4, "the README's Python API section lost its examples"
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    namespace: dict[str, object] = {"__name__": "readme"}
+    defined = ""  # the code run so far, for the module file that uses the classes "above"
+    for language, code in blocks:
+        named = FILE_COMMENT.match(code)
+        if named:
+            text = (defined + "\n" + code) if language == "python" else code
+            (tmp_path / named.group(1)).write_text(text, encoding="utf-8")
+            continue
+        assert language == "python", "a toml block without a file name comment"
+        exec(compile(code, "README.md", "exec"), namespace)
+        defined += code
+    sys.modules.pop("my_parts", None)
+
+
+def test_a_bad_value_in_code_gets_the_message_a_file_gets(tmp_path):
+    import vsredund
+    from vsredund.errors import ScenarioError
+
+    case = vsredund.load("paper-case2b")
+    with pytest.raises(ScenarioError) as in_code:
+        case.with_(controller={"gain": -1.0})
+    text = case.path.read_text(encoding="utf-8").replace("gain = 0.5", "gain = -1.0")
+    assert "gain = -1.0" in text
+    bad = tmp_path / "bad.toml"
+    bad.write_text(text, encoding="utf-8")
+    with pytest.raises(ScenarioError) as in_file:
+        vsredund.load(bad)
+    assert str(in_code.value) == "[controller] gain must be > 0, got -1.0"
+    assert str(in_file.value) == f"{bad}: {in_code.value}"
+
+
+def test_validation_cannot_be_bypassed():
+    import dataclasses
+
+    import vsredund
+    from vsredund.config import CameraConfig, ControllerConfig, Scenario
+    from vsredund.errors import ScenarioError
+
+    case = vsredund.load("paper-case2b")
+    with pytest.raises(ScenarioError, match=r"^dt must be > 0, got -1.0$"):
+        dataclasses.replace(case, dt_s=-1.0)
+    with pytest.raises(ScenarioError, match=r"^\[controller\] e0 must be < e1"):
+        dataclasses.replace(case.controller, e0=0.5)
+    with pytest.raises(ScenarioError, match=r"^\[camera\] start must be a list of 6 finite numbers"):
+        CameraConfig(start=(0.0, 0.0, float("nan"), 0.0, 0.0, 0.0), goal=case.camera.goal)
+    built = Scenario(name="mine", plant="free-camera", camera=case.camera, controller=ControllerConfig(gain=0.8))
+    assert built.controller.law == "classic" and built.label == "scenario 'mine'"
+    with pytest.raises(ScenarioError, match=r"^\[vision\] only applies to arm plants"):
+        built.with_(vision={"features": "analytic"})
