@@ -1,1 +1,7 @@
-"""The edges that write a run down: files (CSV/JSON), figures (matplotlib), Rerun recordings."""
+"""The edges that write a run down: files (CSV/JSON), figures (matplotlib), Rerun recordings.
+
+The package imports nothing itself (matplotlib and rerun are loaded only by the modules that draw or record).
+``__all__`` names the modules.
+"""
+
+__all__ = ["files", "joint_plots", "plots", "rerun_log", "rerun_web"]
