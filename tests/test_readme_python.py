@@ -75,3 +75,13 @@ def test_validation_cannot_be_bypassed():
     assert built.controller.law == "classic" and built.label == "scenario 'mine'"
     with pytest.raises(ScenarioError, match=r"^\[vision\] only applies to arm plants"):
         built.with_(vision={"features": "analytic"})
+
+
+def test_write_run_takes_a_string_path(tmp_path):
+    import vsredund
+    from vsredund.record.files import write_run
+
+    result = vsredund.run(vsredund.load("paper-case1b").with_(max_iterations=5))
+    written = write_run(str(tmp_path / "out"), result.trajectory, result.metrics)
+    assert [p.name for p in written] == ["trajectory.csv", "metrics.json"] and all(p.is_file() for p in written)
+    assert len((tmp_path / "out" / "trajectory.csv").read_text().splitlines()) == 1 + 5

@@ -12,6 +12,8 @@ import numpy as np
 
 from vsredund.trajectory import Trajectory
 
+__all__ = ["read_trajectory_csv", "trajectory_csv", "write_run"]
+
 
 def _atomic_write(path: Path, text: str) -> None:
     tmp = path.with_name(path.name + ".tmp")
@@ -27,7 +29,9 @@ def trajectory_csv(traj: Trajectory) -> str:
     return "\n".join(lines) + "\n"
 
 
-def write_run(out_dir: Path, traj: Trajectory, metrics: dict[str, Any]) -> list[Path]:
+def write_run(out_dir: Path | str, traj: Trajectory, metrics: dict[str, Any]) -> list[Path]:
+    """trajectory.csv and metrics.json in `out_dir` (created); the paths written."""
+    out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     csv_path = out_dir / "trajectory.csv"
     json_path = out_dir / "metrics.json"
