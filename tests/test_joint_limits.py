@@ -70,15 +70,15 @@ LIM = (np.array([-1.0, -2.0]), np.array([1.0, 2.0]))
     [
         ({"rho": 0.0}, r"0 < rho < 0.5"),
         ({"rho": 0.5}, r"0 < rho < 0.5"),
-        ({"rho": math.nan}, r"0 < rho < 0.5"),
+        ({"rho": math.nan}, r"\[joint_limits\] rho must be a finite number"),
         ({"rho1": 0.0}, r"0 < rho1 < 1"),
         ({"rho1": 1.0}, r"0 < rho1 < 1"),
         ({"lambda_tune": 0.0}, r"0 < lambda_tune <= 1"),
         ({"lambda_tune": 1.5}, r"0 < lambda_tune <= 1"),
-        ({"recovery_gain_per_s": 0.0}, r"0 < recovery_gain_per_s"),
-        ({"recovery_gain_per_s": math.inf}, r"0 < recovery_gain_per_s < inf"),
+        ({"recovery_gain_per_s": 0.0}, r"\[joint_limits\] recovery_gain must be > 0"),
+        ({"recovery_gain_per_s": math.inf}, r"\[joint_limits\] recovery_gain must be a finite number"),
         ({"pivot_floor": 0.0}, r"0 < pivot_floor < 1"),
-        ({"max_correction_rad_s": -1.0}, r"0 < max_correction_rad_s <= inf"),
+        ({"max_correction_rad_s": -1.0}, r"\[joint_limits\] max_correction must be > 0"),
     ],
 )
 def test_iterative_rejects_bad_parameters(kwargs: dict[str, float], match: str) -> None:
@@ -91,8 +91,8 @@ def test_iterative_rejects_bad_parameters(kwargs: dict[str, float], match: str) 
     [
         ({"rho": -0.1}, r"0 < rho < 0.5"),
         ({"rho": 0.7}, r"0 < rho < 0.5"),
-        ({"gain_rad_s": 0.0}, r"0 < gain_rad_s"),
-        ({"gain_rad_s": -2.0}, r"0 < gain_rad_s"),
+        ({"gain_rad_s": 0.0}, r"\[joint_limits\] gain must be > 0"),
+        ({"gain_rad_s": -2.0}, r"\[joint_limits\] gain must be > 0"),
     ],
 )
 def test_gradient_rejects_bad_parameters(kwargs: dict[str, float], match: str) -> None:

@@ -29,6 +29,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from vsredund.config.enums import JointLimitTask
+from vsredund.config.sections import JointLimitsConfig
 from vsredund.control.linalg import as_matrix, as_vector
 from vsredund.control.secondary import TaskContext
 
@@ -67,14 +69,6 @@ def _check_open(value: float, name: str, low: float, high: float) -> float:
     v = float(value)
     if not (low < v < high):  # also rejects NaN
         raise ValueError(f"{name} must satisfy {low:g} < {name} < {high:g}, got {value!r}")
-    return v
-
-
-def _check_positive(value: float, name: str, *, allow_inf: bool = False) -> float:
-    v = float(value)
-    if not (v > 0.0) or (math.isinf(v) and not allow_inf):
-        bound = "0 < {} <= inf" if allow_inf else "0 < {} < inf"
-        raise ValueError(f"{name} must satisfy {bound.format(name)}, got {value!r}")
     return v
 
 
@@ -152,15 +146,16 @@ class GradientJointLimitAvoidance:
 
     q_min_rad: NDArray[np.float64]
     q_max_rad: NDArray[np.float64]
-    rho: float = 0.1
-    gain_rad_s: float = 1.0
+    rho: float = JointLimitsConfig.rho  # defaults and ranges live once, on the [joint_limits] config
+    gain_rad_s: float = JointLimitsConfig.gain
 
     def __post_init__(self) -> None:
         q_min, q_max = _limits(self.q_min_rad, self.q_max_rad)
         object.__setattr__(self, "q_min_rad", q_min)
         object.__setattr__(self, "q_max_rad", q_max)
-        object.__setattr__(self, "rho", _check_open(self.rho, "rho", 0.0, 0.5))
-        object.__setattr__(self, "gain_rad_s", _check_positive(self.gain_rad_s, "gain_rad_s"))
+        checked = JointLimitsConfig(task=JointLimitTask.GRADIENT, rho=self.rho, gain=self.gain_rad_s)
+        object.__setattr__(self, "rho", checked.rho)
+        object.__setattr__(self, "gain_rad_s", checked.gain)
 
     @property
     def n(self) -> int:
@@ -277,31 +272,34 @@ class IterativeJointLimitAvoidance:
 
     q_min_rad: NDArray[np.float64]
     q_max_rad: NDArray[np.float64]
-    rho: float = 0.1
-    rho1: float = 0.3
-    lambda_tune: float = 0.7
-    recovery_gain_per_s: float = 1.0
-    pivot_floor: float = 1e-2
-    max_correction_rad_s: float = math.inf
+    rho: float = JointLimitsConfig.rho  # defaults and ranges live once, on the [joint_limits] config
+    rho1: float = JointLimitsConfig.rho1
+    lambda_tune: float = JointLimitsConfig.lambda_tune
+    recovery_gain_per_s: float = JointLimitsConfig.recovery_gain
+    pivot_floor: float = JointLimitsConfig.pivot_floor
+    max_correction_rad_s: float = math.inf  # no clip ([joint_limits] max_correction not given)
 
     def __post_init__(self) -> None:
         q_min, q_max = _limits(self.q_min_rad, self.q_max_rad)
         object.__setattr__(self, "q_min_rad", q_min)
         object.__setattr__(self, "q_max_rad", q_max)
-        object.__setattr__(self, "rho", _check_open(self.rho, "rho", 0.0, 0.5))
-        object.__setattr__(self, "rho1", _check_open(self.rho1, "rho1", 0.0, 1.0))
-        lam = float(self.lambda_tune)
-        if not (0.0 < lam <= 1.0):
-            raise ValueError(f"lambda_tune must satisfy 0 < lambda_tune <= 1, got {self.lambda_tune!r}")
-        object.__setattr__(self, "lambda_tune", lam)
-        object.__setattr__(
-            self, "recovery_gain_per_s", _check_positive(self.recovery_gain_per_s, "recovery_gain_per_s")
+        clip = self.max_correction_rad_s
+        checked = JointLimitsConfig(
+            task=JointLimitTask.ITERATIVE,
+            rho=self.rho,
+            rho1=self.rho1,
+            lambda_tune=self.lambda_tune,
+            recovery_gain=self.recovery_gain_per_s,
+            pivot_floor=self.pivot_floor,
+            max_correction=None if clip == math.inf else clip,
         )
-        object.__setattr__(self, "pivot_floor", _check_open(self.pivot_floor, "pivot_floor", 0.0, 1.0))
+        object.__setattr__(self, "rho", checked.rho)
+        object.__setattr__(self, "rho1", checked.rho1)
+        object.__setattr__(self, "lambda_tune", checked.lambda_tune)
+        object.__setattr__(self, "recovery_gain_per_s", checked.recovery_gain)
+        object.__setattr__(self, "pivot_floor", checked.pivot_floor)
         object.__setattr__(
-            self,
-            "max_correction_rad_s",
-            _check_positive(self.max_correction_rad_s, "max_correction_rad_s", allow_inf=True),
+            self, "max_correction_rad_s", math.inf if checked.max_correction is None else checked.max_correction
         )
 
     # thresholds --------------------------------------------------------------------------------------
