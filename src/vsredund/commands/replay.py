@@ -14,15 +14,9 @@ import sys
 from pathlib import Path
 
 from vsredund.cli_util import EXIT_FAILED, EXIT_OK, EXIT_USAGE
+from vsredund.record.display import display_available
 
 ORDER = 30
-
-
-def display_available() -> bool:
-    """False on Linux/BSD without an X11 or Wayland display; macOS and Windows always have one."""
-    if sys.platform.startswith(("linux", "freebsd", "openbsd", "netbsd")):
-        return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
-    return True
 
 
 def viewer_command() -> list[str]:

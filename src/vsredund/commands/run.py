@@ -32,7 +32,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     scenario = load(args.scenario)
     observers = []
     if args.rerun is not None or args.spawn or args.connect is not None:
-        from vsredund.record.rerun_log import RerunObserver
+        from vsredund.record.rerun import RerunObserver
 
         observers.append(RerunObserver.for_run(scenario, rrd_path=args.rerun, spawn=args.spawn, connect=args.connect))
     t0 = time.perf_counter()

@@ -13,11 +13,13 @@ from vsredund.cli import main
 from vsredund.config import load_scenario, scenarios_dir
 from vsredund.record.files import read_trajectory_csv
 from vsredund.robot.kinematics import ArmKinematics
-from vsredund.sim.arm_plant import AnalyticFeatures, ArmPlant
+from vsredund.sim.arm_plant import ArmLinks
 
 rr = pytest.importorskip("rerun")
 from rrd_helpers import read_rrd  # noqa: E402
-from vsredund.record import rerun_log as rl  # noqa: E402
+
+from vsredund.record.rerun import RerunObserver  # noqa: E402
+from vsredund.record.rerun import paths as rl  # noqa: E402
 
 N_ITERATIONS = 20  # the meshes and link poses themselves are checked in tests/sim/test_link_meshes.py
 
@@ -79,11 +81,10 @@ def _check_robot(
     n_rows = data.shape[0]
     kin = ArmKinematics(robot)
     qs = data[:, header.index("q_1") : header.index("q_1") + kin.n]
-    plant = ArmPlant(kin, kin.q_home, np.eye(4), AnalyticFeatures(np.zeros((4, 3))))
-    meshes = plant.link_meshes()
+    links = ArmLinks(kin, None)
     per_link: dict[str, int] = defaultdict(int)
-    for name, *_ in meshes:
-        per_link[name] += 1
+    for mesh in links.meshes():
+        per_link[mesh.link] += 1
     for name, count in per_link.items():
         link = f"/{rl.ROBOT}/{rr.escape_entity_path_part(name)}"
         for i in range(count):
@@ -91,7 +92,7 @@ def _check_robot(
         assert f"{link}/mesh_{count}" not in static
         k, T = _poses(temporal[link])
         np.testing.assert_array_equal(k, np.arange(n_rows), err_msg=link)  # one transform per iteration
-        expected = np.array([plant.link_poses(q)[name] for q in qs])
+        expected = np.array([links.poses(q)[name] for q in qs])
         np.testing.assert_allclose(T, expected, rtol=0, atol=2e-6, err_msg=link)  # float32 in the file
     k, T_cam = _poses(temporal["/" + rl.CAMERA])
     np.testing.assert_array_equal(k, np.arange(n_rows))
@@ -109,17 +110,15 @@ def test_kinematic_arm_recording_has_the_robot(tmp_path: Path) -> None:
 
 
 @pytest.mark.parametrize("link_interval_s", [0.0, 3600.0])
-def test_link_transforms_survive_small_and_time_based_flushes(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, link_interval_s: float
-) -> None:
-    from vsredund.build import build_loop
+def test_link_transforms_survive_small_and_time_based_flushes(tmp_path: Path, link_interval_s: float) -> None:
+    import vsredund
 
-    monkeypatch.setattr(rl, "LINK_FLUSH_INTERVAL_S", link_interval_s)
     scenario = load_scenario(_short(tmp_path, "panda-case2b", N_ITERATIONS, "analytic"))
-    loop = build_loop(scenario)
     rrd = tmp_path / "small.rrd"
-    loop.observer = rl.RerunObserver.for_run(scenario, loop, rrd_path=rrd, flush_rows=3, flush_interval_s=0.0)
-    traj = loop.run()
+    observer = RerunObserver.for_run(
+        scenario, rrd_path=rrd, flush_rows=3, flush_interval_s=0.0, link_flush_interval_s=link_interval_s
+    )
+    traj = vsredund.run(scenario, observers=[observer]).trajectory
     _check_robot(rrd, traj.columns, traj.data, "panda")
 
 

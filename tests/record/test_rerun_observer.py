@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -9,13 +10,16 @@ import pytest
 
 from vsredund.cli import main
 from vsredund.config import scenarios_dir
+from vsredund.plant import Applied, LinkMesh, Measurement, Plant, PlantInfo, PlantReport
 from vsredund.record.files import read_trajectory_csv
+from vsredund.spatial import inverse
 
 rr = pytest.importorskip("rerun")
 from rerun.chunk import RrdReader  # noqa: E402
-
 from rrd_helpers import read_rrd  # noqa: E402
-from vsredund.record import rerun_log as rl  # noqa: E402
+
+from vsredund.record.rerun import RerunObserver, grpc_url  # noqa: E402
+from vsredund.record.rerun import paths as rl  # noqa: E402
 
 N_ITERATIONS = 40
 
@@ -133,35 +137,80 @@ def test_camera_transform_is_the_pose_of_each_measurement(recorded: tuple[Path, 
     np.testing.assert_allclose(translations[0][0], [0.1, -0.1, -1.0], atol=1e-6)
 
 
+class _PoseSpy:
+    """An observer of its own: the true target pose in the camera of every measurement."""
+
+    def __init__(self) -> None:
+        self.T_cam_target: list[np.ndarray] = []
+
+    def on_start(self, info: PlantInfo, columns) -> None:
+        pass
+
+    def on_iteration(self, it, row) -> None:
+        self.T_cam_target.append(it.measurement.T_cam_target.copy())
+
+    def on_finish(self, trajectory) -> None:
+        pass
+
+
+def test_camera_path_through_the_api_is_the_pose_of_every_measurement(tmp_path: Path) -> None:
+    import vsredund
+
+    scenario = vsredund.load(_short_scenario(tmp_path, iterations=10))
+    rrd, spy = tmp_path / "api.rrd", _PoseSpy()
+    result = vsredund.run(scenario, observers=[RerunObserver.for_run(scenario, rrd_path=rrd), spy])
+    assert len(result.trajectory) == 10
+    temporal, _ = read_rrd(rrd, record_batches=True)
+    iterations, translations = _column(temporal["/" + rl.CAMERA], "Transform3D:translation")
+    np.testing.assert_array_equal(iterations, np.arange(10))
+    # the camera centre in the target (= world) frame: −Rᵀ t of T_cam_target = (R, t)
+    centres = np.array([-T[:3, :3].T @ T[:3, 3] for T in spy.T_cam_target])
+    assert np.linalg.norm(centres[-1] - centres[0]) > 1e-3  # the camera moved
+    np.testing.assert_allclose(np.concatenate(translations), centres, rtol=0, atol=1e-6)  # float32 in the file
+
+
 class _ArmLike:
-    """A free camera dressed as an arm plant: the duck-typed interface RerunObserver reads from arms."""
+    """A free camera dressed as an arm plant: link geometry, a world pose, q, an image and corners."""
 
-    def __init__(self, plant, image_shape: tuple[int, int]) -> None:
-        from vsredund.spatial import inverse
-
-        self._plant, self._inverse = plant, inverse
-        self.n_dof = plant.n_dof
-        self.T_world_target = np.eye(4)
-        self.T_world_cam = inverse(plant.T_cam_target)
+    def __init__(self, plant: Plant, image_shape: tuple[int, int]) -> None:
+        self._plant = plant
         self._image = np.zeros((*image_shape, 3), dtype=np.uint8)
         self._image[:, :, 1] = 128
 
-    def measure(self):
-        from dataclasses import replace
+    def info(self) -> PlantInfo:
+        return replace(self._plant.info(), links=_OneTriangle())
 
+    def measure(self) -> Measurement:
         m = self._plant.measure()
-        self.T_world_cam = self._inverse(self._plant.T_cam_target)
-        return replace(m, image=self._image, corners_px=np.full((4, 2), 10.0))
+        return replace(
+            m,
+            q=np.zeros(6),
+            T_world_cam=inverse(m.T_cam_target),
+            image=self._image,
+            corners_px=np.full((4, 2), 10.0),
+        )
 
-    def apply(self, qdot, dt_s):
+    def apply(self, qdot: np.ndarray, dt_s: float) -> Applied:
         return self._plant.apply(qdot, dt_s)
 
-    def link_meshes(self):
-        vertices = np.array([[0, 0, 0], [0.1, 0, 0], [0, 0.1, 0]], dtype=float)
-        return [("base/link", vertices, np.array([[0, 1, 2]]), np.eye(4))]
+    def halt(self) -> None:
+        self._plant.halt()
 
-    def link_poses(self, q):
-        return {"base/link": self.T_world_cam}
+    def report(self) -> PlantReport:
+        return self._plant.report()
+
+
+class _OneTriangle:
+    """Link geometry of one link holding one triangle, fixed 0.3 m above the world origin."""
+
+    T_world_link = np.array([[1.0, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0.3], [0, 0, 0, 1]])
+
+    def meshes(self) -> list[LinkMesh]:
+        vertices = np.array([[0, 0, 0], [0.1, 0, 0], [0, 0.1, 0]], dtype=float)
+        return [LinkMesh("base/link", vertices, np.array([[0, 1, 2]]), np.eye(4), (10, 20, 30))]
+
+    def poses(self, q: np.ndarray) -> dict[str, np.ndarray]:
+        return {"base/link": self.T_world_link}
 
 
 def test_arm_interface_images_and_links(tmp_path: Path) -> None:
@@ -170,14 +219,16 @@ def test_arm_interface_images_and_links(tmp_path: Path) -> None:
 
     scenario = load_scenario(_short_scenario(tmp_path, iterations=5))
     loop = build_loop(scenario)
-    loop.plant = _ArmLike(loop.plant, (scenario.height_px, scenario.width_px))
+    loop.plant = _ArmLike(loop.plant, (scenario.camera.height_px, scenario.camera.width_px))
     rrd = tmp_path / "arm.rrd"
-    loop.observer = rl.RerunObserver.for_run(scenario, loop, rrd_path=rrd)
+    loop.observers.append(RerunObserver.for_run(scenario, rrd_path=rrd))
     loop.run()
     temporal, static = read_rrd(rrd, record_batches=True)
     link = "/" + rl.ROBOT + "/" + rr.escape_entity_path_part("base/link")
     assert link + "/mesh_0" in static
-    assert len(_column(temporal[link], "Transform3D:translation")[0]) == 5
+    iterations, translations = _column(temporal[link], "Transform3D:translation")
+    np.testing.assert_array_equal(iterations, np.arange(5))
+    np.testing.assert_allclose(np.concatenate(translations), np.tile([0.0, 0.0, 0.3], (5, 1)))
     iterations, blobs = _column(temporal["/" + rl.IMAGE], "EncodedImage:blob")
     np.testing.assert_array_equal(iterations, np.arange(5))
     assert bytes(blobs[0][0][:2]) == b"\xff\xd8"  # JPEG
@@ -212,9 +263,9 @@ def test_spawn_without_display_is_a_clear_error(
 
 
 def test_connect_address_forms() -> None:
-    assert rl.grpc_url("10.0.0.2:9877") == "rerun+http://10.0.0.2:9877/proxy"
-    assert rl.grpc_url("9876") == "rerun+http://127.0.0.1:9876/proxy"
-    assert rl.grpc_url("rerun+http://h:1/proxy") == "rerun+http://h:1/proxy"
+    assert grpc_url("10.0.0.2:9877") == "rerun+http://10.0.0.2:9877/proxy"
+    assert grpc_url("9876") == "rerun+http://127.0.0.1:9876/proxy"
+    assert grpc_url("rerun+http://h:1/proxy") == "rerun+http://h:1/proxy"
 
 
 def test_figure_writes_a_png(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
