@@ -22,7 +22,7 @@ import pytest
 
 from vsredund.cli import main
 from vsredund.errors import VsredundError
-from vsredund.record.rerun_log import _COLORS
+from vsredund.record.rerun.paths import COLORS as _COLORS
 from vsredund.record.rerun_web import LOOPBACK, WebAddresses, rerun_recording_problem
 
 CHROMIUM = Path("/usr/bin/chromium")

@@ -8,50 +8,49 @@ import numpy as np
 import pytest
 
 from vsredund.robot.kinematics import ArmKinematics
-from vsredund.sim.arm_plant import AnalyticFeatures, ArmPlant
+from vsredund.sim.arm_plant import ArmLinks
 from vsredund.sim.mujoco import ROBOT_PREFIX, MujocoArm
 from vsredund.sim.mujoco.link_meshes import arm_link_meshes
 
 ROBOTS = ["panda", "ur5"]
 
 
-def _plant(robot: str) -> ArmPlant:
-    kin = ArmKinematics(robot)
-    return ArmPlant(kin, kin.q_home, np.eye(4), AnalyticFeatures(np.zeros((4, 3))))  # kinematic: sim is None
+def _links(robot: str, sim: MujocoArm | None = None) -> ArmLinks:
+    return ArmLinks(ArmKinematics(robot), sim)  # without a simulator: meshes from a model built for the purpose
 
 
 @pytest.mark.parametrize("robot", ROBOTS)
 def test_link_poses_and_meshes_equal_mujoco_bodies_and_geoms(robot: str) -> None:
-    plant = _plant(robot)
-    assert plant.sim is None
-    meshes = plant.link_meshes()
+    links = _links(robot)
+    meshes = links.meshes()
     rng = np.random.default_rng(1)
     with MujocoArm(robot) as sim:
         m, d = sim.model, sim.data
-        body = {name: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, ROBOT_PREFIX + name) for name, *_ in meshes}
+        body = {mesh.link: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, ROBOT_PREFIX + mesh.link) for mesh in meshes}
         geoms = [g for g in range(m.ngeom) if m.geom_bodyid[g] in body.values() and m.geom_type[g] in (6, 7)]
         assert len(geoms) == len(meshes)  # every mesh and box geom of the robot, in geom order
         for _ in range(10):
-            q = plant.kin.random_configuration(rng)
+            q = links.kin.random_configuration(rng)
             sim.set_q(q)
-            poses = plant.link_poses(q)
+            poses = links.poses(q)
             assert set(poses) == set(body)  # the links that carry meshes
             for name, b in body.items():
                 np.testing.assert_allclose(poses[name][:3, 3], d.xpos[b], rtol=0, atol=1e-9, err_msg=name)
                 np.testing.assert_allclose(poses[name][:3, :3], d.xmat[b].reshape(3, 3), rtol=0, atol=1e-9)
-            for g, (name, _, _, T_link_mesh, _) in zip(geoms, meshes, strict=True):
-                T = poses[name] @ T_link_mesh  # the mesh as MuJoCo places it (after its compile re-centring)
+            for g, mesh in zip(geoms, meshes, strict=True):
+                T = poses[mesh.link] @ mesh.T_link_mesh  # the mesh as MuJoCo places it (after its compile re-centring)
                 np.testing.assert_allclose(T[:3, 3], d.geom_xpos[g], rtol=0, atol=1e-9)
                 np.testing.assert_allclose(T[:3, :3], d.geom_xmat[g].reshape(3, 3), rtol=0, atol=1e-9)
 
 
 @pytest.mark.parametrize("robot", ROBOTS)
 def test_meshes_have_sane_sizes_in_metres(robot: str) -> None:
-    plant = _plant(robot)
-    meshes = plant.link_meshes()
-    poses = plant.link_poses(plant.kin.q_home)
+    links = _links(robot)
+    meshes = links.meshes()
+    poses = links.poses(links.kin.q_home)
     world = []
-    for name, vertices, faces, T_link_mesh, rgb in meshes:
+    for mesh in meshes:
+        name, vertices, faces, T_link_mesh, rgb = mesh.link, mesh.vertices, mesh.faces, mesh.T_link_mesh, mesh.rgb
         assert vertices.ndim == 2 and vertices.shape[1] == 3 and faces.shape[1] == 3
         assert faces.min() >= 0 and faces.max() < len(vertices)
         extent = np.ptp(vertices, axis=0).max()
@@ -66,15 +65,13 @@ def test_meshes_have_sane_sizes_in_metres(robot: str) -> None:
 
 
 def test_link_meshes_reuse_the_plant_simulator() -> None:
-    plant = _plant("ur5")
     with MujocoArm("ur5") as sim:
-        plant.sim = sim
-        reused = [mesh[0] for mesh in plant.link_meshes()]
+        reused = [mesh.link for mesh in _links("ur5", sim).meshes()]
     assert reused == [mesh.link for mesh in arm_link_meshes("ur5")]
 
 
 def test_link_poses_without_meshes_cover_every_link() -> None:
-    plant = _plant("panda")
-    poses = plant.link_poses(plant.kin.q_home)
+    links = _links("panda")
+    poses = links.poses(links.kin.q_home)
     assert {"panda_link0", "panda_link7", "panda_hand", "panda_leftfinger"} <= set(poses)
     np.testing.assert_allclose(poses["panda_link0"], np.eye(4), atol=1e-12)

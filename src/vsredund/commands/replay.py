@@ -9,12 +9,12 @@ not a Rerun recording, exits 2.
 from __future__ import annotations
 
 import argparse
-import os
 import subprocess
 import sys
 from pathlib import Path
 
 from vsredund.cli_util import EXIT_FAILED, EXIT_OK, EXIT_USAGE
+from vsredund.record.display import display_available
 from vsredund.record.rerun_web import (
     DEFAULT_WEB_PORT,
     WebAddresses,
@@ -24,13 +24,6 @@ from vsredund.record.rerun_web import (
 )
 
 ORDER = 30
-
-
-def display_available() -> bool:
-    """False on Linux/BSD without an X11 or Wayland display; macOS and Windows always have one."""
-    if sys.platform.startswith(("linux", "freebsd", "openbsd", "netbsd")):
-        return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
-    return True
 
 
 def _cmd_replay(args: argparse.Namespace) -> int:

@@ -4,4 +4,4 @@ The package imports nothing itself (matplotlib and rerun are loaded only by the 
 ``__all__`` names the modules.
 """
 
-__all__ = ["files", "joint_plots", "plots", "rerun_log", "rerun_web"]
+__all__ = ["display", "files", "joint_plots", "plots", "rerun", "rerun_web"]
