@@ -6,6 +6,8 @@ so ``T_a_c = T_a_b @ T_b_c``. Twists are (v, ω) with v in m/s and ω in rad/s.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -17,13 +19,29 @@ def skew(w: NDArray[np.float64]) -> NDArray[np.float64]:
     return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
 
 
+def _rotation_rows(ux: float, uy: float, uz: float) -> tuple[tuple[float, float, float], ...]:
+    """Rodrigues' formula R = I + (sin θ/θ)[u]× + ((1 − cos θ)/θ²)[u]×² on scalars (θ = ‖u‖, rad).
+
+    Written out with [u]×² = uuᵀ − θ²I, so that one rotation costs a few float operations instead of
+    several small numpy arrays; below θ = 1e-8 the coefficients are their limits 1 and 1/2.
+    """
+    t2 = ux * ux + uy * uy + uz * uz
+    theta = math.sqrt(t2)
+    if theta < _SMALL_ANGLE:
+        a, b = 1.0, 0.5
+    else:
+        a, b = math.sin(theta) / theta, (1.0 - math.cos(theta)) / t2
+    return (
+        (1.0 + b * (ux * ux - t2), b * ux * uy - a * uz, b * ux * uz + a * uy),
+        (b * ux * uy + a * uz, 1.0 + b * (uy * uy - t2), b * uy * uz - a * ux),
+        (b * ux * uz - a * uy, b * uy * uz + a * ux, 1.0 + b * (uz * uz - t2)),
+    )
+
+
 def rotation_from_thetau(thetau: NDArray[np.float64]) -> NDArray[np.float64]:
     """Rodrigues' formula: the rotation of angle ‖θu‖ (rad) about θu/‖θu‖."""
-    theta = float(np.linalg.norm(thetau))
-    K = skew(thetau)
-    if theta < _SMALL_ANGLE:
-        return np.eye(3) + K + 0.5 * K @ K
-    return np.eye(3) + (np.sin(theta) / theta) * K + ((1.0 - np.cos(theta)) / theta**2) * K @ K
+    ux, uy, uz = np.asarray(thetau, dtype=np.float64).tolist()
+    return np.array(_rotation_rows(ux, uy, uz))
 
 
 def thetau_from_rotation(R: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -71,22 +89,26 @@ def exp_se3(twist: NDArray[np.float64], dt_s: float) -> NDArray[np.float64]:
     """exp([twist]·dt): the displacement of a frame moving at a constant body twist for dt seconds.
 
     Same closed form as ViSP's vpExponentialMap::direct: θu = ω·dt and t = V(θu)·v·dt with
-    V = sinc θ·I + (1 − cos θ)/θ²·[u]× + (θ − sin θ)/θ³·uuᵀ (u = θu here, not normalised).
+    V = sinc θ·I + (1 − cos θ)/θ²·[u]× + (θ − sin θ)/θ³·uuᵀ (u = θu here, not normalised), evaluated on
+    scalars: the loop calls it every iteration and six floats do not need numpy.
     """
-    v_dt = np.asarray(twist[:3], dtype=np.float64) * dt_s
-    u = np.asarray(twist[3:6], dtype=np.float64) * dt_s
-    theta = float(np.linalg.norm(u))
-    R = rotation_from_thetau(u)
+    vx, vy, vz, ux, uy, uz = (float(c) * dt_s for c in twist[:6])  # v·dt and θu = ω·dt
+    t2 = ux * ux + uy * uy + uz * uz
+    theta = math.sqrt(t2)
     if theta < 1e-3:
         # Taylor series: the closed forms below lose digits to cancellation for small θ (1 − sinc θ ≈ θ²/6);
         # the series are exact to float64 here (next terms are O(θ⁶) ≤ 1e-18).
-        t2 = theta * theta
         sinc = 1.0 - t2 / 6.0 + t2 * t2 / 120.0
         mcosc = 0.5 - t2 / 24.0 + t2 * t2 / 720.0
         msinc = 1.0 / 6.0 - t2 / 120.0 + t2 * t2 / 5040.0
     else:
-        sinc = np.sin(theta) / theta
-        mcosc = (1.0 - np.cos(theta)) / theta**2
-        msinc = (1.0 - sinc) / theta**2
-    V = sinc * np.eye(3) + mcosc * skew(u) + msinc * np.outer(u, u)
-    return pose_matrix(R, V @ v_dt)
+        sinc = math.sin(theta) / theta
+        mcosc = (1.0 - math.cos(theta)) / t2
+        msinc = (1.0 - sinc) / t2
+    # t = V v_dt, V = sinc·I + mcosc·[u]× + msinc·uuᵀ
+    u_dot_v = ux * vx + uy * vy + uz * vz
+    tx = sinc * vx + mcosc * (uy * vz - uz * vy) + msinc * ux * u_dot_v
+    ty = sinc * vy + mcosc * (uz * vx - ux * vz) + msinc * uy * u_dot_v
+    tz = sinc * vz + mcosc * (ux * vy - uy * vx) + msinc * uz * u_dot_v
+    r0, r1, r2 = _rotation_rows(ux, uy, uz)
+    return np.array(((*r0, tx), (*r1, ty), (*r2, tz), (0.0, 0.0, 0.0, 1.0)))

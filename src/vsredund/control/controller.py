@@ -13,20 +13,16 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from functools import cached_property
 from enum import StrEnum
 
 import numpy as np
 from numpy.typing import NDArray
 
 from vsredund.control.gains import GainSchedule, scheduled_gain
-from vsredund.control.laws import blend_law, classic_law, norm_law_from
-from vsredund.control.linalg import as_matrix, as_vector, pinv
-from vsredund.control.projectors import (
-    classic_projector,
-    norm_denominator,
-    norm_projector_from,
-    switched_projector,
-)
+from vsredund.control.laws import blend_law, norm_law_from
+from vsredund.control.linalg import as_matrix, as_vector, pinv_factors
+from vsredund.control.projectors import ProjectorTerms, norm_denominator
 from vsredund.control.secondary import SecondaryTask, TaskContext, combined_velocity
 from vsredund.control.switching import check_thresholds, switch_weight
 
@@ -69,7 +65,7 @@ class ControlStep:
     qdot_main: NDArray[np.float64]
     qdot_secondary: NDArray[np.float64]  # P g (zeros without a secondary task)
     g: NDArray[np.float64] | None  # unprojected secondary motion, None without a secondary task
-    projector: NDArray[np.float64]
+    projector_terms: ProjectorTerms  # P as its factors; `projector` forms the matrix on first use
     error_norm: float
     switch_weight: float  # λ̄(‖e‖), eq 25
     law_weight: float  # weight of q̇_‖e‖ in the law actually used (1 norm, 0 classic, λ̄ blend)
@@ -77,11 +73,28 @@ class ControlStep:
     gain: float  # λ of this iteration after the schedule
     degenerate: bool  # e = 0 or e ∈ Ker(Jᵀ): the norm law / operator fell back to the classical one
 
+    @cached_property
+    def projector(self) -> NDArray[np.float64]:
+        """The n×n projector P of this iteration (eq 2, 9 or 24): formed only when read, the loop needs P·g."""
+        return self.projector_terms.matrix()
+
 
 @dataclass
 class RedundancyController:
+    """q̇ = q̇_main + P·Σg for one configuration and its secondary tasks (validated when built)."""
+
     config: ControllerConfig
     tasks: Sequence[SecondaryTask] = field(default_factory=tuple)
+
+    def __post_init__(self) -> None:
+        # Law and projector weights fixed by the configuration (None: λ̄ of the iteration, eq 24/27).
+        cfg = self.config
+        self._law_weight = {Law.CLASSIC: 0.0, Law.NORM: 1.0, Law.BLEND: None}[cfg.law]
+        self._projector_weight = {Projector.CLASSIC: 0.0, Projector.NORM: 1.0, Projector.SWITCHED: None}[
+            cfg.projector
+        ]
+        # only a task that reads P (the iterative joint-limit scheme) makes the loop form the n×n matrix
+        self._tasks_read_projector = any(task.reads_projector for task in self.tasks)
 
     def compute(
         self,
@@ -90,27 +103,40 @@ class RedundancyController:
         q: NDArray[np.float64] | None = None,
         J_cam: NDArray[np.float64] | None = None,
     ) -> ControlStep:
-        """One evaluation of q̇ = q̇_main + P g for error e (k) and task Jacobian J (k×n)."""
+        """One evaluation of q̇ = q̇_main + P g for error e (k) and task Jacobian J (k×n), inputs checked:
+        the entry point for arrays that come from outside the loop."""
         e = as_vector(e, "e")
         J = as_matrix(J, "J", rows=e.shape[0])
+        return self.compute_unchecked(e, J, q, J_cam)
+
+    def compute_unchecked(
+        self,
+        e: NDArray[np.float64],
+        J: NDArray[np.float64],
+        q: NDArray[np.float64] | None = None,
+        J_cam: NDArray[np.float64] | None = None,
+    ) -> ControlStep:
+        """:meth:`compute` without the input checks, for the servo loop: e (k) and J (k×n) are float arrays
+        of matching shapes built by the loop itself (a non-finite value gives a non-finite q̇, which the
+        loop stops on)."""
         cfg = self.config
         n = J.shape[1]
 
-        error_norm = float(np.linalg.norm(e))
+        error_norm = math.sqrt(e @ e)
         weight = switch_weight(error_norm, cfg.e0, cfg.e1)
         gain = scheduled_gain(cfg.gain_schedule, cfg.gain, error_norm, weight)
-
-        law_weight = {Law.CLASSIC: 0.0, Law.NORM: 1.0, Law.BLEND: weight}[cfg.law]
-        projector_weight = {Projector.CLASSIC: 0.0, Projector.NORM: 1.0, Projector.SWITCHED: weight}[cfg.projector]
+        law_weight = weight if self._law_weight is None else self._law_weight
+        projector_weight = weight if self._projector_weight is None else self._projector_weight
 
         Jt_e, denominator, degenerate = norm_denominator(e, J)
         if degenerate:
             # Section II: eq 6, 9, 10 are singular at e = 0 and on Ker(Jᵀ); use the classical ones.
             law_weight = projector_weight = 0.0
 
-        J_pinv = pinv(J) if (law_weight < 1.0 or projector_weight < 1.0) else None
+        # J⁺ (eq 2) as its SVD factors, only when the classical law or P_e takes part
+        U_r, inv_sigma, Vt_r = pinv_factors(J) if (law_weight < 1.0 or projector_weight < 1.0) else _NO_FACTORS
 
-        qdot_classic = classic_law(gain, e, J, J_pinv) if law_weight < 1.0 else None
+        qdot_classic = -gain * (Vt_r.T @ (inv_sigma * (U_r.T @ e))) if law_weight < 1.0 else None  # eq 2
         qdot_norm = norm_law_from(gain, e, Jt_e, denominator) if law_weight > 0.0 else None
         if qdot_norm is None:
             assert qdot_classic is not None
@@ -120,27 +146,23 @@ class RedundancyController:
         else:
             qdot_main = blend_law(law_weight, qdot_norm, qdot_classic)
 
-        P_classic = classic_projector(J, J_pinv) if projector_weight < 1.0 else None
-        P_norm = norm_projector_from(Jt_e, denominator) if projector_weight > 0.0 else None
-        if P_norm is None:
-            assert P_classic is not None
-            P = P_classic
-        elif P_classic is None:
-            P = P_norm
-        else:
-            P = switched_projector(projector_weight, P_norm, P_classic)
-
+        terms = ProjectorTerms(projector_weight, Vt_r, Jt_e, denominator)
+        step_projector = terms.matrix() if self._tasks_read_projector else None
         g = None
         if self.tasks:
             q_vec = np.zeros(n) if q is None else q
-            g = combined_velocity(self.tasks, TaskContext(q=q_vec, J_cam=J_cam, qdot_main=qdot_main, projector=P))
-        qdot_secondary = np.zeros(n) if g is None else P @ g
+            ctx = TaskContext(q=q_vec, J_cam=J_cam, qdot_main=qdot_main, projector=step_projector)
+            g = combined_velocity(self.tasks, ctx)
+        if g is None:
+            qdot_secondary = np.zeros(n)
+        else:
+            qdot_secondary = terms.apply(g) if step_projector is None else step_projector @ g
         return ControlStep(
             qdot=qdot_main + qdot_secondary,
             qdot_main=qdot_main,
             qdot_secondary=qdot_secondary,
             g=g,
-            projector=P,
+            projector_terms=terms,
             error_norm=error_norm,
             switch_weight=weight,
             law_weight=law_weight,
@@ -148,3 +170,7 @@ class RedundancyController:
             gain=gain,
             degenerate=degenerate,
         )
+
+
+# stand-in factors when neither the classical law nor P_e is used (their products are never evaluated)
+_NO_FACTORS = (np.empty((0, 0)), np.empty(0), np.empty((0, 0)))

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -154,6 +155,7 @@ class GradientJointLimitAvoidance:
     q_max_rad: NDArray[np.float64]
     rho: float = 0.1
     gain_rad_s: float = 1.0
+    reads_projector: ClassVar[bool] = False
 
     def __post_init__(self) -> None:
         q_min, q_max = _limits(self.q_min_rad, self.q_max_rad)
@@ -283,6 +285,7 @@ class IterativeJointLimitAvoidance:
     recovery_gain_per_s: float = 1.0
     pivot_floor: float = 1e-2
     max_correction_rad_s: float = math.inf
+    reads_projector: ClassVar[bool] = True  # its gain is chosen from the projected correction P·g
 
     def __post_init__(self) -> None:
         q_min, q_max = _limits(self.q_min_rad, self.q_max_rad)

@@ -37,15 +37,27 @@ def as_matrix(value: object, name: str, rows: int | None = None, cols: int | Non
     return arr
 
 
+def pinv_factors(
+    J: NDArray[np.float64], rcond: float = PINV_RCOND
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """J⁺ = V_r Σ_r⁻¹ U_rᵀ as (U_r, 1/σ_r, V_rᵀ): the thin SVD restricted to the r singular values above
+    rcond·σ_max (the rest are cut to zero, as ViSP's vpMatrix::pseudoInverse does).
+
+    The loop needs J⁺e and J⁺J·g, never J⁺ itself: with the factors both are three matrix–vector
+    products, and P_e = I − J⁺J = I − V_r V_rᵀ (eq 2) is applied without forming it.
+    """
+    U, sigma, Vt = np.linalg.svd(J, full_matrices=False)
+    values = sigma.tolist()
+    cut = rcond * values[0] if values else 0.0
+    rank = sum(1 for v in values if v > cut)  # σ is sorted decreasingly: the kept ones are a prefix
+    return U[:, :rank], 1.0 / sigma[:rank], Vt[:rank]
+
+
 def pinv(J: NDArray[np.float64], rcond: float = PINV_RCOND) -> NDArray[np.float64]:
     """Moore–Penrose pseudo-inverse J⁺ by SVD, singular values below rcond·σ_max cut to zero.
 
     Same result as ``np.linalg.pinv(J, rcond)`` (tested), at half its cost on the servo loop's 8×6 and 8×7
     matrices: one thin SVD and one scaled product, without pinv's generic broadcasting machinery.
     """
-    U, sigma, Vt = np.linalg.svd(J, full_matrices=False)
-    if sigma.size == 0:
-        return np.zeros((J.shape[1], J.shape[0]))
-    keep = sigma > rcond * sigma[0]
-    inv_sigma = np.where(keep, 1.0 / np.where(keep, sigma, 1.0), 0.0)
-    return np.asarray((Vt.T * inv_sigma) @ U.T, dtype=np.float64)
+    U_r, inv_sigma, Vt_r = pinv_factors(J, rcond)
+    return np.asarray((Vt_r.T * inv_sigma) @ U_r.T, dtype=np.float64)

@@ -6,6 +6,9 @@ caller through :func:`norm_denominator`, so the same test is used by the law and
 
 from __future__ import annotations
 
+import math
+from typing import NamedTuple
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -38,8 +41,8 @@ def norm_denominator(e: NDArray[np.float64], J: NDArray[np.float64]) -> tuple[ND
     """
     Jt_e = J.T @ e
     denominator = float(Jt_e @ Jt_e)
-    e_norm = float(np.linalg.norm(e))
-    J_norm = float(np.linalg.norm(J))
+    e_norm = math.sqrt(e @ e)
+    J_norm = math.sqrt(np.vdot(J, J))  # Frobenius norm, as np.linalg.norm(J) computes it
     degenerate = e_norm == 0.0 or denominator <= (KERNEL_RTOL * J_norm * e_norm) ** 2
     return Jt_e, denominator, degenerate
 
@@ -76,3 +79,28 @@ def switched_projector(
     if weight == 0.0:
         return P_classic
     return weight * P_norm + (1.0 - weight) * P_classic
+
+
+class ProjectorTerms(NamedTuple):
+    """One iteration's P (eq 2, 9 or 24) kept as its factors, so that P·g costs a few matrix–vector
+    products and the n×n matrix is formed only when someone asks for it (a task that reads P, a test)."""
+
+    weight: float  # λ̄: the weight of P_‖e‖ in eq 24 (0: P_e alone, 1: P_‖e‖ alone)
+    Vt_range: NDArray[np.float64]  # r×n, orthonormal rows spanning J's row space: J⁺J = V_rᵀ V_r (eq 2)
+    Jt_e: NDArray[np.float64]  # Jᵀe (used when weight > 0)
+    denominator: float  # eᵀJJᵀe = ‖Jᵀe‖²
+
+    def apply(self, g: NDArray[np.float64]) -> NDArray[np.float64]:
+        """P·g = λ̄ P_‖e‖ g + (1 − λ̄) P_e g   (eq 24) with P_e g = g − J⁺J g (eq 2) and
+        P_‖e‖ g = g − Jᵀe (eᵀJ g) / (eᵀJJᵀe) (eq 9)."""
+        w = self.weight
+        Pe_g = g - self.Vt_range.T @ (self.Vt_range @ g) if w < 1.0 else g
+        Pn_g = g - (float(self.Jt_e @ g) / self.denominator) * self.Jt_e if w > 0.0 else g
+        return switched_projector(w, Pn_g, Pe_g)
+
+    def matrix(self) -> NDArray[np.float64]:
+        """P formed: eq 24 of P_‖e‖ (eq 9) and P_e = I − V_rᵀV_r (eq 2)."""
+        n = self.Jt_e.shape[0]
+        P_classic = np.eye(n) - self.Vt_range.T @ self.Vt_range if self.weight < 1.0 else np.eye(n)
+        P_norm = norm_projector_from(self.Jt_e, self.denominator) if self.weight > 0.0 else P_classic
+        return switched_projector(self.weight, P_norm, P_classic)

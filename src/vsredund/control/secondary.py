@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Protocol
+from typing import ClassVar, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -27,11 +27,18 @@ class TaskContext:
     q: NDArray[np.float64]  # joint positions (rad); the pose vector is unused for the free camera
     J_cam: NDArray[np.float64] | None  # 6×n joint velocity -> camera twist (camera frame); None: free camera
     qdot_main: NDArray[np.float64]  # n, main-task joint velocity of this iteration
-    projector: NDArray[np.float64]  # n×n, the projector that will filter g
+    projector: NDArray[np.float64] | None  # n×n, the projector that will filter g; None unless a task reads it
 
 
 class SecondaryTask(Protocol):
-    """Anything that proposes a joint-space motion g for one iteration."""
+    """Anything that proposes a joint-space motion g for one iteration.
+
+    ``reads_projector``: whether :meth:`joint_velocity` needs ``ctx.projector``; the controller forms the
+    n×n P only then (otherwise it applies P to g from its factors, which is cheaper).
+    """
+
+    @property
+    def reads_projector(self) -> bool: ...
 
     def joint_velocity(self, ctx: TaskContext) -> NDArray[np.float64]: ...
 
@@ -41,6 +48,7 @@ class ConstantTwist:
     """The paper's secondary task: a constant camera twist (m/s, rad/s), mapped to joints by J_cam⁺."""
 
     twist_cam: NDArray[np.float64]  # (vx, vy, vz, wx, wy, wz) in the camera frame
+    reads_projector: ClassVar[bool] = False
 
     def joint_velocity(self, ctx: TaskContext) -> NDArray[np.float64]:
         if ctx.J_cam is None:  # free camera: the controlled velocity *is* the camera twist
@@ -53,6 +61,7 @@ class ConstantJointVelocity:
     """A constant joint-space g (rad/s), e.g. a preferred self-motion."""
 
     qdot: NDArray[np.float64]
+    reads_projector: ClassVar[bool] = False
 
     def joint_velocity(self, ctx: TaskContext) -> NDArray[np.float64]:
         return self.qdot.copy()

@@ -11,7 +11,7 @@ from numpy.typing import NDArray
 
 from vsredund.errors import ServoStop
 from vsredund.plant import Applied, Measurement, saturation_scale
-from vsredund.spatial import exp_se3, inverse
+from vsredund.spatial import exp_se3
 from vsredund.vision.features import project_points
 
 
@@ -40,5 +40,6 @@ class FreeCamera:
     def apply(self, qdot: NDArray[np.float64], dt_s: float) -> Applied:
         scale = saturation_scale(qdot, self.max_linear_speed, self.max_angular_speed_rad)
         twist = qdot * scale if scale < 1.0 else qdot
-        self.T_cam_target = inverse(exp_se3(twist, dt_s)) @ self.T_cam_target
+        # exp(v dt)⁻¹ = exp(−v dt): one closed-form exponential instead of an exponential and an inverse
+        self.T_cam_target = exp_se3(twist, -dt_s) @ self.T_cam_target
         return Applied(twist_cam=twist, qdot=twist, scale=scale)

@@ -39,7 +39,8 @@ def project_points(
     """
     P_cam = points_target @ T_cam_target[:3, :3].T + T_cam_target[:3, 3]
     Z = P_cam[:, 2]
-    if np.any(Z <= MIN_DEPTH_M) or not np.all(np.isfinite(P_cam)):
+    # `not min > bound` also catches a NaN depth; the finiteness test then covers x and y
+    if not Z.min() > MIN_DEPTH_M or not np.isfinite(P_cam).all():
         raise ValueError(f"target point behind or on the camera plane (depths {Z} m)")
     return (P_cam[:, :2] / Z[:, np.newaxis]).reshape(-1), Z
 
@@ -50,24 +51,15 @@ def interaction_matrix(s: NDArray[np.float64], Z: NDArray[np.float64]) -> NDArra
     For one point (x, y) at depth Z (Chaumette & Hutchinson 2006, eq 11):
         [ −1/Z   0    x/Z   xy      −(1+x²)   y ]
         [  0   −1/Z   y/Z   1+y²    −xy      −x ]
+    Built row by row on Python floats: for the four points of the target this is several times faster
+    than twelve strided numpy assignments, and it reads as the formula.
     """
-    x = s[0::2]
-    y = s[1::2]
-    inv_Z = 1.0 / Z
-    L = np.empty((2 * x.shape[0], 6))
-    L[0::2, 0] = -inv_Z
-    L[0::2, 1] = 0.0
-    L[0::2, 2] = x * inv_Z
-    L[0::2, 3] = x * y
-    L[0::2, 4] = -(1.0 + x * x)
-    L[0::2, 5] = y
-    L[1::2, 0] = 0.0
-    L[1::2, 1] = -inv_Z
-    L[1::2, 2] = y * inv_Z
-    L[1::2, 3] = 1.0 + y * y
-    L[1::2, 4] = -x * y
-    L[1::2, 5] = -x
-    return L
+    rows = []
+    for x, y, depth in zip(s[0::2].tolist(), s[1::2].tolist(), Z.tolist(), strict=True):
+        inv_Z = 1.0 / depth
+        rows.append((-inv_Z, 0.0, x * inv_Z, x * y, -(1.0 + x * x), y))
+        rows.append((0.0, -inv_Z, y * inv_Z, 1.0 + y * y, -x * y, -x))
+    return np.array(rows).reshape(-1, 6)
 
 
 def feature_jacobian(
