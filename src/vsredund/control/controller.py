@@ -13,8 +13,8 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from functools import cached_property
 from enum import StrEnum
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import NDArray
@@ -90,9 +90,7 @@ class RedundancyController:
         # Law and projector weights fixed by the configuration (None: λ̄ of the iteration, eq 24/27).
         cfg = self.config
         self._law_weight = {Law.CLASSIC: 0.0, Law.NORM: 1.0, Law.BLEND: None}[cfg.law]
-        self._projector_weight = {Projector.CLASSIC: 0.0, Projector.NORM: 1.0, Projector.SWITCHED: None}[
-            cfg.projector
-        ]
+        self._projector_weight = {Projector.CLASSIC: 0.0, Projector.NORM: 1.0, Projector.SWITCHED: None}[cfg.projector]
         # only a task that reads P (the iterative joint-limit scheme) makes the loop form the n×n matrix
         self._tasks_read_projector = any(task.reads_projector for task in self.tasks)
 

@@ -1,0 +1,232 @@
+"""Plain arrays and config values in, the compiled free-camera run out, as a :class:`Trajectory` equal to the
+one :class:`vsredund.servo.ServoLoop` gives (same columns, outcome, stop reason and events).
+
+Without numba the same call runs the numpy reference (ServoLoop on a FreeCamera) after a one-line notice on
+stderr, so `--engine compiled` never fails for want of a compiler.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from vsredund.control.controller import Law, Projector
+from vsredund.control.gains import GainSchedule
+from vsredund.kernel import loop
+from vsredund.kernel.jit import NUMBA_AVAILABLE, warn_fallback
+from vsredund.trajectory import Trajectory, column_names
+from vsredund.vision.features import DepthMode
+
+if TYPE_CHECKING:
+    from vsredund.scenario import Scenario
+
+_LAW = {Law.CLASSIC: loop.LAW_CLASSIC, Law.NORM: loop.LAW_NORM, Law.BLEND: loop.LAW_BLEND}
+_PROJECTOR = {
+    Projector.CLASSIC: loop.PROJ_CLASSIC,
+    Projector.NORM: loop.PROJ_NORM,
+    Projector.SWITCHED: loop.PROJ_SWITCHED,
+}
+_SCHEDULE = {
+    GainSchedule.CONSTANT: loop.GAIN_CONSTANT,
+    GainSchedule.ERROR_NORM: loop.GAIN_ERROR_NORM,
+    GainSchedule.BETA: loop.GAIN_BETA,
+}
+_DEPTH = {DepthMode.CURRENT: loop.DEPTH_CURRENT, DepthMode.DESIRED: loop.DEPTH_DESIRED, DepthMode.MEAN: loop.DEPTH_MEAN}
+
+
+@dataclass(frozen=True)
+class FreeCameraRun:
+    """The free-camera problem as plain values: what both engines need, nothing of the scenario file."""
+
+    T_cam_target: NDArray[np.float64]  # 4×4 start pose of the target in the camera frame
+    corners_target: NDArray[np.float64]  # N×3 target points in the target frame (m)
+    s_star: NDArray[np.float64]  # 2N desired features
+    Z_star: NDArray[np.float64]  # N desired depths (m)
+    law: Law = Law.CLASSIC
+    projector: Projector = Projector.SWITCHED
+    gain_schedule: GainSchedule = GainSchedule.CONSTANT
+    gain: float = 0.5  # λ or λ0 [1/s]
+    e0: float = 0.1
+    e1: float = 0.3
+    depth_mode: DepthMode = DepthMode.CURRENT
+    g: NDArray[np.float64] | None = None  # constant secondary twist (m/s, rad/s), None: no secondary task
+    max_linear_speed: float | None = None  # m/s
+    max_angular_speed_rad: float | None = None  # rad/s
+    dt_s: float = 0.04
+    max_iterations: int = 1500
+    tolerance: float = 1e-4
+    divergence_factor: float = 50.0
+
+
+def run_free_camera_compiled(run: FreeCameraRun) -> Trajectory:
+    """The free-camera run through the numba kernel (or the numpy reference without numba)."""
+    if not NUMBA_AVAILABLE:
+        warn_fallback()
+        return run_free_camera_numpy(run)
+    n_points = run.corners_target.shape[0]
+    columns = column_names(2 * n_points, None)
+    data = np.zeros((run.max_iterations, len(columns)))
+    Z_last = np.zeros(n_points)
+    has_g = run.g is not None
+    rows, outcome, fallback_count, fallback_first = loop.free_camera_loop(
+        np.ascontiguousarray(run.T_cam_target),
+        np.ascontiguousarray(run.corners_target),
+        run.s_star,
+        run.Z_star,
+        _DEPTH[run.depth_mode],
+        _LAW[run.law],
+        _PROJECTOR[run.projector],
+        _SCHEDULE[run.gain_schedule],
+        float(run.gain),
+        float(run.e0),
+        float(run.e1),
+        run.g if run.g is not None else np.zeros(6),
+        has_g,
+        -1.0 if run.max_linear_speed is None else float(run.max_linear_speed),
+        -1.0 if run.max_angular_speed_rad is None else float(run.max_angular_speed_rad),
+        float(run.dt_s),
+        int(run.max_iterations),
+        float(run.tolerance),
+        float(run.divergence_factor),
+        data,
+        Z_last,
+    )
+    stop_reason = None
+    if outcome == loop.TARGET_LOST:
+        # the message of sim/free_camera.FreeCamera.measure and vision/features.project_points
+        stop_reason = (
+            f"target lost (target point behind or on the camera plane (depths {Z_last} m)) at iteration {rows}"
+        )
+    elif outcome == loop.NON_FINITE:
+        stop_reason = f"non-finite command at iteration {rows - 1}"
+    elif outcome == loop.DIVERGED:
+        stop_reason = f"diverged at iteration {rows - 1} (‖e‖ = {data[rows - 1, 2]:.3g})"
+    events = []
+    if fallback_count:  # the wording of servo.ServoLoop.run
+        events.append(
+            f"norm operator singular (e = 0 or e in Ker(J^T)) at {fallback_count} iteration(s), "
+            f"first at {fallback_first}: classical law/projector used there"
+        )
+    if stop_reason is not None:
+        events.append(f"stopped: {stop_reason}")
+    return Trajectory(
+        columns=columns,
+        data=data[:rows].copy(),
+        dt_s=run.dt_s,
+        s_star=run.s_star,
+        has_secondary=has_g,
+        converged=outcome == loop.CONVERGED,
+        stop_reason=stop_reason,
+        events=events,
+    )
+
+
+def run_free_camera_numpy(run: FreeCameraRun) -> Trajectory:
+    """The same run through the numpy reference: ServoLoop on a FreeCamera."""
+    from vsredund.control.controller import ControllerConfig, RedundancyController
+    from vsredund.control.secondary import ConstantTwist
+    from vsredund.servo import ServoLoop
+    from vsredund.sim.free_camera import FreeCamera
+
+    config = ControllerConfig(
+        law=run.law, projector=run.projector, gain=run.gain, gain_schedule=run.gain_schedule, e0=run.e0, e1=run.e1
+    )
+    tasks = [] if run.g is None else [ConstantTwist(run.g)]
+    plant = FreeCamera(run.T_cam_target, run.corners_target, run.max_linear_speed, run.max_angular_speed_rad)
+    return ServoLoop(
+        plant=plant,
+        controller=RedundancyController(config, tasks),
+        s_star=run.s_star,
+        Z_star=run.Z_star,
+        depth_mode=run.depth_mode,
+        dt_s=run.dt_s,
+        max_iterations=run.max_iterations,
+        tolerance=run.tolerance,
+        divergence_factor=run.divergence_factor,
+    ).run()
+
+
+def compiled_control_law(
+    e: ArrayLike,
+    J: ArrayLike,
+    g: ArrayLike | None,
+    law: Law | str = Law.CLASSIC,
+    projector: Projector | str = Projector.SWITCHED,
+    gain_schedule: GainSchedule | str = GainSchedule.CONSTANT,
+    gain: float = 0.5,
+    e0: float = 0.1,
+    e1: float = 0.3,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], dict[str, float]]:
+    """The compiled redundancy law for an arm: (q̇, q̇_main, P·g, scalars) for e (k), J (k×n), g (n or None).
+
+    ``scalars``: error_norm, switch_weight, law_weight, projector_weight, gain, fallback, secondary_ratio (the
+    logged quantities of :class:`vsredund.control.ControlStep`). For secondary tasks that do not read P
+    (constant twist or joint velocity, gradient joint-limit avoidance). Needs numba.
+    """
+    e_arr = np.ascontiguousarray(e, dtype=np.float64)
+    J_arr = np.ascontiguousarray(J, dtype=np.float64)
+    if e_arr.ndim != 1 or J_arr.ndim != 2 or J_arr.shape[0] != e_arr.shape[0]:
+        raise ValueError(f"e must be a k-vector and J a k×n matrix, got shapes {e_arr.shape} and {J_arr.shape}")
+    k, n = J_arr.shape
+    g_arr = np.zeros(n) if g is None else np.ascontiguousarray(g, dtype=np.float64)
+    if g_arr.shape != (n,):
+        raise ValueError(f"g must have {n} components (one per joint), got shape {g_arr.shape}")
+    qdot_main, qdot_sec, scalars = np.empty(n), np.empty(n), np.empty(7)
+    loop.control_law(
+        e_arr,
+        J_arr,
+        g_arr,
+        g is not None,
+        _LAW[Law(law)],
+        _PROJECTOR[Projector(projector)],
+        _SCHEDULE[GainSchedule(gain_schedule)],
+        float(gain),
+        float(e0),
+        float(e1),
+        np.empty((k, n)),
+        np.empty((n, n)),
+        qdot_main,
+        qdot_sec,
+        scalars,
+    )
+    names = ("error_norm", "switch_weight", "law_weight", "projector_weight", "gain", "fallback", "secondary_ratio")
+    return qdot_main + qdot_sec, qdot_main, qdot_sec, dict(zip(names, scalars.tolist(), strict=True))
+
+
+def free_camera_run(scenario: Scenario) -> FreeCameraRun:
+    """The scenario's free-camera problem as plain values (the one place that reads the Scenario object)."""
+    from vsredund.spatial import pose_from_vector
+    from vsredund.vision.features import project_points, square_corners
+
+    if scenario.plant != "free-camera":
+        raise ValueError(f"{scenario.name}: the compiled kernel runs free-camera scenarios, not {scenario.plant!r}")
+    corners = square_corners(scenario.target_side_m)
+    s_star, Z_star = project_points(pose_from_vector(np.array(scenario.goal)), corners)
+    g = None
+    if scenario.secondary_twist is not None or scenario.secondary_joint_velocity is not None:
+        # build.secondary_tasks sums the twist task and the joint-velocity task, in that order
+        parts = [np.array(v) for v in (scenario.secondary_twist, scenario.secondary_joint_velocity) if v is not None]
+        g = parts[0] if len(parts) == 1 else parts[0] + parts[1]
+    cfg = scenario.controller
+    return FreeCameraRun(
+        T_cam_target=pose_from_vector(np.array(scenario.start)),
+        corners_target=corners,
+        s_star=s_star,
+        Z_star=Z_star,
+        law=cfg.law,
+        projector=cfg.projector,
+        gain_schedule=cfg.gain_schedule,
+        gain=cfg.gain,
+        e0=cfg.e0,
+        e1=cfg.e1,
+        depth_mode=scenario.depth,
+        g=g,
+        max_linear_speed=scenario.max_linear_speed,
+        max_angular_speed_rad=scenario.max_angular_speed_rad,
+        dt_s=scenario.dt_s,
+        max_iterations=scenario.max_iterations,
+        tolerance=scenario.tolerance,
+    )

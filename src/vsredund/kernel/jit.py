@@ -1,0 +1,34 @@
+"""numba, when it is installed (the ``compiled`` extra); otherwise the kernel runs on the numpy reference.
+
+``njit`` compiles with ``cache=True``: the machine code is stored next to the module (``__pycache__``), so a
+fresh process loads it instead of compiling again.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable
+from typing import Any
+
+try:
+    import numba
+except ImportError:  # the fallback is tested by hiding numba from the import system
+    numba = None  # type: ignore[assignment]
+
+NUMBA_AVAILABLE = numba is not None
+FALLBACK_MESSAGE = (
+    "vsredund: numba is not installed (pip install 'vsredund[compiled]'): the compiled engine runs on the "
+    "numpy reference"
+)
+
+
+def njit(fn: Callable[..., Any]) -> Callable[..., Any]:
+    """numba.njit(cache=True, error_model="numpy") when numba is importable, else the plain function."""
+    if numba is None:
+        return fn
+    # error_model="numpy": IEEE division (x/0 → inf, nan) as in the numpy reference, not ZeroDivisionError
+    return numba.njit(cache=True, nogil=True, error_model="numpy")(fn)  # type: ignore[no-any-return]
+
+
+def warn_fallback() -> None:
+    print(FALLBACK_MESSAGE, file=sys.stderr)
