@@ -1,16 +1,27 @@
 """Benchmarks (not timed tests): `python -m vsredund.bench` prints the cost of the hot paths.
 
 Measured with time.perf_counter over many repetitions, best of several rounds (the minimum is the
-least noisy estimate of the intrinsic cost on a shared 2-core machine).
+least noisy estimate of the intrinsic cost on a shared 2-core machine). BLAS and OpenMP are held to one
+thread (set below, before numpy is imported) so that every figure is one core's.
 """
 
 from __future__ import annotations
 
+import os
+
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
 import argparse
 import dataclasses
+import shutil
+import subprocess
+import sys
+import tempfile
 import time
 from collections.abc import Callable
 from functools import partial
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -28,6 +39,92 @@ def best_of(fn: Callable[[], object], number: int, rounds: int = 5) -> float:
             fn()
         best = min(best, (time.perf_counter() - t0) / number)
     return float(best)
+
+
+VISP_DRIVER = Path(__file__).parent / "bench_visp" / "driver.cpp"
+
+
+def bench_engines(name: str = "paper-case2b") -> dict[str, float]:
+    """One free-camera iteration and one whole run of `name`: numpy reference, compiled kernel, ViSP C++."""
+    from vsredund.build import build_loop
+    from vsredund.kernel import NUMBA_AVAILABLE, free_camera_run, run_free_camera_compiled
+    from vsredund.scenario import load_scenario, resolve_scenario
+
+    scenario = load_scenario(resolve_scenario(name))
+    iterations = len(build_loop(scenario).run())
+    numpy_run = best_of(partial(_build_and_run, scenario), 5, rounds=5)
+    out = {f"numpy reference: {name} run ({iterations} it.)": numpy_run}
+    if NUMBA_AVAILABLE:
+        run = free_camera_run(scenario)
+        t0 = time.perf_counter()
+        run_free_camera_compiled(run)  # loads the cached machine code (or compiles it once)
+        out["compiled kernel: first call in this process (cache load or compile)"] = time.perf_counter() - t0
+        out[f"compiled kernel: {name} run"] = best_of(partial(run_free_camera_compiled, run), 50)
+    visp = _visp_run(name)
+    if visp is not None:
+        out[f"ViSP C++ (vpServo + vpSimulatorCamera): {name} run ({visp[0]} it.)"] = visp[1]
+    return out
+
+
+def _visp_run(name: str) -> tuple[int, float] | None:
+    """(iterations, best seconds per run) of the C++ driver, built with g++ -O2 into a temporary folder;
+    None where pkg-config has no visp (libvisp-dev) or no g++."""
+    if name != "paper-case2b" or shutil.which("g++") is None or shutil.which("pkg-config") is None:
+        return None
+    flags = subprocess.run(["pkg-config", "--cflags", "--libs", "visp"], capture_output=True, text=True, check=False)
+    if flags.returncode != 0:
+        return None
+    with tempfile.TemporaryDirectory() as tmp:
+        exe = Path(tmp) / "visp_driver"
+        subprocess.run(["g++", "-O2", "-o", str(exe), str(VISP_DRIVER), *flags.stdout.split()], check=True)
+        result = subprocess.run([str(exe), "300"], capture_output=True, text=True, check=True)
+    iterations, seconds, _ = result.stdout.split()
+    return int(iterations), float(seconds)
+
+
+def cached_process_times(name: str = "paper-case2b") -> dict[str, float]:
+    """Wall time of `import vsredund.kernel` + the first compiled run in a fresh process, with an empty
+    numba cache (the compile) and with the cache it left (what every later process pays)."""
+    code = (
+        "import time; t = time.perf_counter()\n"
+        "from vsredund.kernel import free_camera_run, run_free_camera_compiled\n"
+        "from vsredund.scenario import load_scenario, resolve_scenario\n"
+        f"run_free_camera_compiled(free_camera_run(load_scenario(resolve_scenario({name!r}))))\n"
+        "print(time.perf_counter() - t)\n"
+    )
+    out = {}
+    with tempfile.TemporaryDirectory() as cache:
+        env = {**os.environ, "NUMBA_CACHE_DIR": cache}
+        for label in ("fresh process, empty numba cache (compiles)", "fresh process, numba cache filled"):
+            proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True)
+            out[f"compiled kernel: import + first run, {label}"] = float(proc.stdout.split()[-1])
+    return out
+
+
+def print_engine_ratios(results: dict[str, float]) -> None:
+    def find(prefix: str) -> tuple[str, float] | None:
+        return next(((k, v) for k, v in results.items() if k.startswith(prefix) and " run" in k), None)
+
+    numpy_ = find("numpy reference")
+    compiled = find("compiled kernel: paper")
+    visp = find("ViSP")
+    iterations = int(numpy_[0].split("(")[1].split()[0]) if numpy_ else 0
+    print()
+    for label, entry, n_it in (
+        ("numpy reference", numpy_, iterations),
+        ("compiled kernel", compiled, iterations),
+        ("ViSP C++", visp, int(visp[0].split("(")[-1].split()[0]) if visp else 0),
+    ):
+        if entry is not None:
+            per_it = entry[1] / n_it
+            print(f"{label:<16} {per_it * 1e6:8.2f} us/iteration  {1.0 / entry[1]:9.1f} runs/s on one core")
+    if numpy_ and compiled:
+        print(f"compiled / numpy per iteration: {compiled[1] / numpy_[1]:.3f}")
+    if visp and numpy_ and compiled:
+        visp_it = visp[1] / int(visp[0].split("(")[-1].split()[0])
+        print(f"numpy / ViSP per iteration: {numpy_[1] / iterations / visp_it:.2f}")
+        print(f"compiled / ViSP per iteration: {compiled[1] / iterations / visp_it:.3f}")
+        print(f"compiled runs/s / ViSP runs/s: {visp[1] / compiled[1]:.2f}")
 
 
 def bench_control_law() -> dict[str, float]:
@@ -142,13 +239,28 @@ def bench_rendered(
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m vsredund.bench", description=__doc__)
-    parser.parse_args(argv)
-    results = {**bench_control_law(), **bench_free_camera(), **bench_arm_kinematic(), **bench_rendered()}
+    parser.add_argument(
+        "--engines-only", action="store_true", help="only the numpy / compiled / ViSP comparison (fast)"
+    )
+    args = parser.parse_args(argv)
+    engines = bench_engines()
+    from vsredund.kernel import NUMBA_AVAILABLE
+
+    if NUMBA_AVAILABLE:
+        engines.update(cached_process_times())
+    _print(engines)
+    print_engine_ratios(engines)
+    if not args.engines_only:
+        print()
+        _print({**bench_control_law(), **bench_free_camera(), **bench_arm_kinematic(), **bench_rendered()})
+    return 0
+
+
+def _print(results: dict[str, float]) -> None:
     width = max(len(k) for k in results)
     for label, seconds in results.items():
         unit, value = ("ms", seconds * 1e3) if seconds >= 1e-3 else ("us", seconds * 1e6)
         print(f"{label:<{width}}  {value:8.2f} {unit}")
-    return 0
 
 
 if __name__ == "__main__":

@@ -1,4 +1,5 @@
-"""`vsredund list` and `vsredund run NAME|PATH [--out DIR] [--plot] [--rerun FILE | --spawn | --connect ADDR]`."""
+"""`vsredund list` and `vsredund run NAME|PATH [--out DIR] [--plot] [--engine numpy|compiled]
+[--rerun FILE | --spawn | --connect ADDR]`."""
 
 from __future__ import annotations
 
@@ -40,7 +41,14 @@ def _cmd_run(args: argparse.Namespace) -> int:
         recording = RerunObserver.for_run(scenario, loop, rrd_path=args.rerun, spawn=args.spawn, connect=args.connect)
         loop.observer = recording
     t0 = time.perf_counter()
-    traj = loop.run()
+    if args.engine == "compiled" and scenario.plant == "free-camera" and recording is None:
+        from vsredund.kernel import free_camera_run, run_free_camera_compiled
+
+        traj = run_free_camera_compiled(free_camera_run(scenario))
+    else:
+        if args.engine == "compiled":
+            print("vsredund: --engine compiled covers free-camera runs without a viewer: numpy used", file=sys.stderr)
+        traj = loop.run()
     elapsed = time.perf_counter() - t0
     metrics = compute_metrics(traj)
     status = "converged" if traj.converged else ("stopped" if traj.stop_reason else "not converged")
@@ -79,6 +87,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("scenario", help="a bundled scenario name or a path to a .toml file")
     p.add_argument("--out", type=Path, default=None, help="write metrics.json and trajectory.csv here")
     p.add_argument("--plot", action="store_true", help="also write figure.png (paper Fig. 2/3 layout) in --out")
+    p.add_argument(
+        "--engine",
+        choices=("numpy", "compiled"),
+        default="numpy",
+        help="numpy: the reference implementation; compiled: the numba kernel (free camera)",
+    )
     viewer = p.add_mutually_exclusive_group()
     viewer.add_argument("--rerun", type=Path, default=None, metavar="FILE.rrd", help="record to a Rerun file")
     viewer.add_argument("--spawn", action="store_true", help="stream to a newly spawned Rerun viewer")

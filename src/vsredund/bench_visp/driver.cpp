@@ -1,0 +1,68 @@
+// paper-case2b through ViSP's C++ for `python -m vsredund.bench`: vpServo (EYEINHAND_CAMERA, 4 vpFeaturePoint,
+// current interaction matrix, λ = 0.5), the large projection operator through secondaryTask(g, true) with
+// g = 10 cm/s along x, and vpSimulatorCamera at dt = 0.04 s; stop once ‖e‖ < 1e-4 or after 1500 iterations.
+// Prints: iterations, best seconds per run over `runs` runs, final ‖e‖.  Usage: driver [runs]
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+
+#include <visp3/core/vpHomogeneousMatrix.h>
+#include <visp3/core/vpPoint.h>
+#include <visp3/robot/vpSimulatorCamera.h>
+#include <visp3/visual_features/vpFeatureBuilder.h>
+#include <visp3/visual_features/vpFeaturePoint.h>
+#include <visp3/vs/vpServo.h>
+
+static int run_once(double *final_error) {
+  const double a = 0.1;  // half side of the 0.2 m square, corners in vsredund's order
+  vpPoint point[4] = {vpPoint(-a, -a, 0), vpPoint(a, -a, 0), vpPoint(a, a, 0), vpPoint(-a, a, 0)};
+  const vpHomogeneousMatrix cdMo(0.0, 0.0, 0.5, 0, 0, 0);  // goal: target 0.5 m ahead
+  vpHomogeneousMatrix cMo(-0.1, 0.1, 1.0, 0, 0, 0);         // start, as scenarios/paper-case2b.toml
+
+  vpSimulatorCamera robot;
+  robot.setSamplingTime(0.04);
+  robot.setPosition(cMo.inverse());  // wMc with w = o
+
+  vpServo task;
+  task.setServo(vpServo::EYEINHAND_CAMERA);
+  task.setInteractionMatrixType(vpServo::CURRENT);
+  task.setLambda(0.5);
+  vpFeaturePoint p[4], pd[4];
+  for (int i = 0; i < 4; i++) {
+    point[i].track(cdMo);
+    vpFeatureBuilder::create(pd[i], point[i]);
+    point[i].track(cMo);
+    vpFeatureBuilder::create(p[i], point[i]);
+    task.addFeature(p[i], pd[i]);
+  }
+  vpColVector g(6, 0.0);
+  g[0] = 0.1;
+  int k = 0;
+  for (; k < 1500; k++) {
+    cMo = robot.getPosition().inverse();
+    for (int i = 0; i < 4; i++) {
+      point[i].track(cMo);
+      vpFeatureBuilder::create(p[i], point[i]);
+    }
+    vpColVector v = task.computeControlLaw();
+    v += task.secondaryTask(g, true);
+    *final_error = task.getError().frobeniusNorm();
+    if (*final_error < 1e-4) break;
+    robot.setVelocity(vpRobot::CAMERA_FRAME, v);
+  }
+  return k + 1;
+}
+
+int main(int argc, char **argv) {
+  const int runs = argc > 1 ? std::atoi(argv[1]) : 200;
+  double best = 1e30, final_error = 0.0;
+  int iterations = 0;
+  for (int r = 0; r < runs; r++) {
+    auto t0 = std::chrono::steady_clock::now();
+    iterations = run_once(&final_error);
+    std::chrono::duration<double> dt = std::chrono::steady_clock::now() - t0;
+    if (dt.count() < best) best = dt.count();
+  }
+  std::printf("%d %.9g %.6g\n", iterations, best, final_error);
+  return 0;
+}
