@@ -16,6 +16,7 @@ from vsredund.control.joint_limits import (
     band_occupancy,
     joint_margin,
 )
+from vsredund.control.projectors import DenseProjector
 from vsredund.control.secondary import TaskContext, combined_velocity
 
 FAST = settings(max_examples=60, deadline=None)
@@ -23,7 +24,7 @@ seeds = st.integers(min_value=0, max_value=2**32 - 1)
 
 
 def ctx(q: NDArray[np.float64], qdot_main: NDArray[np.float64], projector: NDArray[np.float64]) -> TaskContext:
-    return TaskContext(q=q, J_cam=None, qdot_main=qdot_main, projector=projector)
+    return TaskContext(q=q, J_cam=None, qdot_main=qdot_main, projection=DenseProjector(projector))
 
 
 def random_limits(rng: np.random.Generator, n: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:

@@ -17,6 +17,7 @@ projector). Pass instances to :func:`run`, or name a factory in the scenario fil
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from enum import StrEnum
@@ -31,7 +32,9 @@ from vsredund.servo import Controller, ServoObserver
 from vsredund.trajectory import Trajectory
 from vsredund.vision.tasks import FeatureTask
 
-__all__ = ["Result", "Status", "load", "run"]
+__all__ = ["ENGINES", "Result", "Status", "load", "run"]
+
+ENGINES = ("numpy", "compiled")
 
 
 class Status(StrEnum):
@@ -75,10 +78,24 @@ def run(
     secondary_tasks: Sequence[SecondaryTask] = (),
     feature_task: FeatureTask | None = None,
     controller: Controller | None = None,
+    engine: str = "numpy",
 ) -> Result:
     """Run one scenario to its end; extra secondary tasks are summed with the scenario's (P·Σg), a feature
-    task or a controller replaces the built-in one."""
+    task or a controller replaces the built-in one. ``engine="compiled"`` runs a free-camera scenario through
+    the numba kernel (held to the numpy reference to 1e-12); what it does not cover runs on numpy, with a
+    one-line notice on stderr."""
     sc = scenario if isinstance(scenario, Scenario) else load(scenario)
+    if engine not in ENGINES:
+        raise ValueError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
+    if engine == "compiled":
+        from vsredund.kernel import free_camera_run, run_free_camera_compiled, unsupported
+
+        extras = observers or secondary_tasks or feature_task is not None or controller is not None
+        reason = "observers and your own parts run on the numpy reference" if extras else unsupported(sc)
+        if reason is None:
+            trajectory = run_free_camera_compiled(free_camera_run(sc))
+            return Result(sc, trajectory, compute_metrics(trajectory))
+        print(f"vsredund: the compiled engine does not run this: {reason}; numpy is used", file=sys.stderr)
     loop = build_loop(sc)
     if secondary_tasks:
         loop.controller.tasks = [*loop.controller.tasks, *secondary_tasks]

@@ -103,7 +103,7 @@ def _servo_loop(
     """The loop settings every plant shares."""
     jl, ctrl = scenario.joint_limits, scenario.controller
     controller: Controller = (
-        RedundancyController(ctrl, tasks)
+        RedundancyController(ctrl, tasks, check_inputs=False)
         if ctrl.custom is None
         else load_plugin(scenario, "[controller] custom", ctrl.custom)(scenario, tasks)
     )

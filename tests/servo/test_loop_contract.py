@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from vsredund.config import ControllerConfig, Projector
-from vsredund.control import ControlStep, RedundancyController
+from vsredund.control import ControlStep, DenseProjector, RedundancyController
 from vsredund.errors import ServoStop
 from vsredund.plant import Applied, Measurement, PlantInfo, PlantReport
 from vsredund.servo import ServoLoop
@@ -73,7 +73,8 @@ class ScriptedController:
         qdot = self.factor * e if self.nan_at is None or self.k < self.nan_at else np.full(N, np.nan)
         self.k += 1
         zero = np.zeros(N)
-        return ControlStep(qdot, qdot, zero, None, np.eye(N), float(np.linalg.norm(e)), 0.0, 0.0, 0.0, 1.0, False)
+        P = DenseProjector(np.eye(N))
+        return ControlStep(qdot, qdot, zero, None, P, float(np.linalg.norm(e)), 0.0, 0.0, 0.0, 1.0, False)
 
 
 def _loop(plant, controller=None, max_iterations=100, tolerance=1e-3):

@@ -1,5 +1,5 @@
-"""`vsredund list` and `vsredund run NAME|PATH [--out DIR] [--plot] [--rerun FILE | --spawn | --connect ADDR |
---serve [--port N]]`."""
+"""`vsredund list` and `vsredund run NAME|PATH [--out DIR] [--plot] [--engine numpy|compiled]
+[--rerun FILE | --spawn | --connect ADDR | --serve [--port N]]`."""
 
 from __future__ import annotations
 
@@ -44,7 +44,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
         observers.append(RerunObserver.for_run(scenario, rrd_path=args.rerun, spawn=args.spawn, connect=args.connect))
     t0 = time.perf_counter()
-    result = run(scenario, observers=observers)
+    result = run(scenario, observers=observers, engine=args.engine)
     elapsed = time.perf_counter() - t0
     traj, metrics, status = result.trajectory, result.metrics, result.status.value
     print(
@@ -80,6 +80,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("scenario", help="a bundled scenario name or a path to a .toml file")
     p.add_argument("--out", type=Path, default=None, help="write metrics.json and trajectory.csv here")
     p.add_argument("--plot", action="store_true", help="also write figure.png (paper Fig. 2/3 layout) in --out")
+    p.add_argument(
+        "--engine",
+        choices=("numpy", "compiled"),
+        default="numpy",
+        help="numpy: the reference implementation; compiled: the numba kernel (free camera)",
+    )
     viewer = p.add_mutually_exclusive_group()
     viewer.add_argument("--rerun", type=Path, default=None, metavar="FILE.rrd", help="record to a Rerun file")
     viewer.add_argument("--spawn", action="store_true", help="stream to a newly spawned Rerun viewer")

@@ -6,6 +6,9 @@ from vsredund.control.laws import blend_law, classic_law, norm_law
 from vsredund.control.linalg import PINV_RCOND, pinv
 from vsredund.control.projectors import (
     KERNEL_RTOL,
+    DenseProjector,
+    Projection,
+    ProjectorTerms,
     classic_projector,
     norm_jacobian,
     norm_jacobian_pinv,
@@ -28,9 +31,12 @@ __all__ = [
     "ConstantTwist",
     "ControlStep",
     "ControllerConfig",
+    "DenseProjector",
     "GainSchedule",
     "Law",
+    "Projection",
     "Projector",
+    "ProjectorTerms",
     "RedundancyController",
     "SecondaryTask",
     "Switch",

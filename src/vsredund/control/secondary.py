@@ -12,12 +12,14 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
 from vsredund.control.linalg import pinv
+from vsredund.control.projectors import Projection
 
 
 @dataclass(frozen=True)
@@ -27,7 +29,13 @@ class TaskContext:
     q: NDArray[np.float64]  # joint positions (rad); the pose vector is unused for the free camera
     J_cam: NDArray[np.float64] | None  # 6×n joint velocity -> camera twist (camera frame); None: free camera
     qdot_main: NDArray[np.float64]  # n, main-task joint velocity of this iteration
-    projector: NDArray[np.float64]  # n×n, the projector that will filter g
+    projection: Projection  # the projector that will filter g, as a map g ↦ P·g
+
+    @cached_property
+    def projector(self) -> NDArray[np.float64]:
+        """P (n×n), formed on first read only: most tasks never need the matrix (the controller applies P·g
+        from its factors)."""
+        return self.projection.matrix()
 
 
 class SecondaryTask(Protocol):
