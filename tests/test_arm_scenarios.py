@@ -3,18 +3,17 @@
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from vsredund.cli import main
+from vsredund.errors import ServoStop
 from vsredund.metrics import compute_metrics
-from vsredund.plant import ServoStop
-from vsredund.scenario import load_scenario, scenario_paths
+from vsredund.scenario import load_scenario, scenario_paths, scenarios_dir
 
 ARM_KINEMATIC = ["panda-case2b", "panda-case3e", "ur5-case2b", "ur5-case3e", "ur5-classic", "panda-classic"]
-SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+SCENARIOS = scenarios_dir()  # the bundled ones (package data)
 
 
 @pytest.mark.parametrize("name", [*ARM_KINEMATIC, "panda-case3e-dynamic"])

@@ -5,7 +5,6 @@ safely (nothing applied, reason recorded, outputs written, exit 1)."""
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,9 +13,9 @@ from vsredund.cli import main
 from vsredund.errors import ScenarioError
 from vsredund.metrics import compute_metrics
 from vsredund.record.files import read_trajectory_csv
-from vsredund.scenario import load_scenario, parse_scenario, scenario_paths
+from vsredund.scenario import load_scenario, parse_scenario, scenario_paths, scenarios_dir
 
-SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+SCENARIOS = scenarios_dir()  # the bundled ones (package data)
 RENDERED = [n for n, p in scenario_paths().items() if load_scenario(p).vision_features == "rendered"]
 
 
@@ -178,7 +177,7 @@ def test_a_quadrilateral_that_is_not_the_square_stops_the_run():
     not servoed on: no square of the known side explains the corners, so the target counts as lost."""
     import pytest
 
-    from vsredund.plant import ServoStop
+    from vsredund.errors import ServoStop
     from vsredund.spatial import pose_from_vector
     from vsredund.vision.camera import PinholeCamera
     from vsredund.vision.features import square_corners
