@@ -143,8 +143,10 @@ def test_free_camera_run_imports_no_heavy_adapter(tmp_path):
     assert "HEAVY []" in result.stdout
 
 
-def test_missing_scenarios_folder_is_a_clear_error(tmp_path, monkeypatch, capsys):
-    monkeypatch.setenv("VSREDUND_SCENARIOS", str(tmp_path / "nowhere"))
+def test_missing_package_data_is_a_clear_error(tmp_path, monkeypatch, capsys):
+    from vsredund import resources
+
+    monkeypatch.setattr(resources, "package_dir", lambda: tmp_path)  # a vsredund without its data/ folder
     assert main(["list"]) == 2
     err = capsys.readouterr().err
-    assert "nowhere" in err and "VSREDUND_SCENARIOS" in err
+    assert str(tmp_path / "data" / "scenarios") in err and "reinstall" in err

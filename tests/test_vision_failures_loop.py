@@ -22,14 +22,14 @@ import vsredund.build
 from vsredund.cli import main
 from vsredund.errors import ScenarioError
 from vsredund.record.files import read_trajectory_csv
-from vsredund.scenario import load_scenario
+from vsredund.scenario import load_scenario, scenarios_dir
 from vsredund.servo import ServoLoop
 from vsredund.spatial import inverse
 from vsredund.vision.camera import PinholeCamera
 from vsredund.vision.corners import DetectionFailure, detect_square_corners
 from vsredund.vision.synthetic import fill_convex_polygon, fill_disc, project_square
 
-SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+SCENARIOS = scenarios_dir()  # the bundled ones (package data)
 K = 3  # the iteration at which the corruption starts
 BACKGROUND_GREY = 230  # a white that is not saturated, so that "absent" and "saturated" differ
 

@@ -74,6 +74,7 @@ from typing import Any
 import numpy as np
 
 from vsredund.errors import VsredundError
+from vsredund.resources import package_dir, source_checkout
 from vsredund.scenario import Scenario, load_scenario, resolve_scenario, scenario_paths
 
 DETERMINISTIC, RENDERED = "deterministic", "rendered"
@@ -89,8 +90,15 @@ class GoldenError(VsredundError):
 
 
 def golden_dir() -> Path:
-    """The repository's tests/golden/ folder (checkout or editable install)."""
-    return Path(__file__).resolve().parents[2] / "tests" / "golden"
+    """The project's tests/golden/ when vsredund is imported from its checkout (editable install or
+    ``PYTHONPATH=src``); an installed wheel has no golden files, so the caller must name a folder."""
+    checkout = source_checkout()
+    if checkout is None or not (checkout / "tests" / "golden").is_dir():
+        raise GoldenError(
+            f"no golden files to compare with: vsredund is installed at {package_dir()}, not run from its "
+            "checkout; pass --golden DIR (a checkout's tests/golden, or your own folder of <scenario name>.json)"
+        )
+    return checkout / "tests" / "golden"
 
 
 # --- the kind of run and default tolerances ------------------------------------------------------------

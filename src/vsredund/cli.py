@@ -21,6 +21,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="vsredund", description="Redundancy-based visual servoing with the large projection operator."
     )
+    parser.add_argument("--version", action="version", version=f"vsredund {vsredund.__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     modules = [
         importlib.import_module(f"vsredund.commands.{info.name}")

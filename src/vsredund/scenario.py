@@ -9,7 +9,6 @@ section are generated from the same table.
 from __future__ import annotations
 
 import math
-import os
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -17,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from vsredund import resources
 from vsredund.control.controller import ControllerConfig, Law, Projector
 from vsredund.control.gains import GainSchedule
 from vsredund.errors import ScenarioError
@@ -397,28 +397,20 @@ def load_scenario(path: Path) -> Scenario:
     return parse_scenario(raw, str(path), path)
 
 
-SCENARIOS_ENV_VAR = "VSREDUND_SCENARIOS"
-
-
 def scenarios_dir() -> Path:
-    """The bundled scenarios/ folder: ``$VSREDUND_SCENARIOS`` if set, else the checkout's (editable install)."""
-    override = os.environ.get(SCENARIOS_ENV_VAR)
-    path = Path(override) if override else Path(__file__).resolve().parents[2] / "scenarios"
-    if not path.is_dir():
-        raise ScenarioError(
-            f"scenarios directory {path} not found: install vsredund from a checkout (pip install -e .) "
-            f"or set ${SCENARIOS_ENV_VAR} to its scenarios/ folder"
-        )
-    return path
+    """The bundled scenarios folder (package data, ``vsredund/data/scenarios``)."""
+    return resources.bundled_scenarios_dir()
 
 
 def scenario_paths(directory: Path | None = None) -> dict[str, Path]:
-    directory = directory or scenarios_dir()
+    """{name: path} of the ``*.toml`` files in `directory`, by default the bundled scenarios."""
+    if directory is None:
+        return resources.bundled_scenario_paths()
     return {p.stem: p for p in sorted(directory.glob("*.toml"))}
 
 
 def resolve_scenario(name_or_path: str) -> Path:
-    """A scenario name from scenarios/ or a path to a .toml file."""
+    """A bundled scenario's name or a path to a .toml file (anywhere)."""
     candidate = Path(name_or_path)
     if candidate.suffix == ".toml" or candidate.exists():
         if not candidate.is_file():

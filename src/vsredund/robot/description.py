@@ -1,4 +1,4 @@
-"""RobotDescription: what models/<name>/robot.toml says about one arm, validated once at load time.
+"""RobotDescription: what the bundled models/<name>/robot.toml says about one arm, validated once at load time.
 
 The file is the single source of the camera mount T_flange_cam for both Pinocchio and MuJoCo, so a
 mismatch between the two simulators can only come from the URDF parsers, which the agreement test checks.
@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vsredund.errors import ModelError
-from vsredund.robot.paths import available_robots, example_robot_data_dir, models_dir
+from vsredund.robot.paths import example_robot_data_dir, robot_file
 from vsredund.spatial import pose_from_vector
 
 
@@ -37,12 +37,11 @@ class RobotDescription:
 
 
 def load_description(name_or_path: str | Path) -> RobotDescription:
-    """Load ``models/<name>/robot.toml`` (a robot name such as "panda") or an explicit robot.toml path."""
+    """Load the bundled ``models/<name>/robot.toml`` (a robot name such as "panda") or an explicit robot.toml
+    path (its ``scene`` is then relative to that file's folder)."""
     path = Path(name_or_path)
     if path.suffix != ".toml":
-        path = models_dir() / str(name_or_path) / "robot.toml"
-        if not path.is_file():
-            raise ModelError(f"unknown robot {str(name_or_path)!r}; available: {', '.join(available_robots())}")
+        path = robot_file(str(name_or_path))
     try:
         with path.open("rb") as f:
             doc = tomllib.load(f)

@@ -1,25 +1,26 @@
-"""Where the robot files live: example-robot-data's share dir (URDFs, meshes) and vsredund's models/.
+"""Where the robot files live: example-robot-data's share dir (URDFs, meshes) and vsredund's bundled models/.
 
 The URDFs are used in place from the installed example-robot-data package (never copied into the repo),
-found through the package's installed-file metadata so that any venv or prefix works.
+found through the package's installed-file metadata so that any venv or prefix works; vsredund's own
+robot.toml and scene.xml files are package data (:mod:`vsredund.resources`).
 """
 
 from __future__ import annotations
 
 import importlib.metadata
-import os
 from functools import cache
 from pathlib import Path
 
 from vsredund.errors import ModelError
+from vsredund.resources import available_robots, models_dir, robot_file
+
+__all__ = ["URDF_PACKAGE_PREFIX", "available_robots", "example_robot_data_dir", "models_dir", "robot_file"]
 
 # example-robot-data ≥ 4 is a cmeel wheel: its data sits under <site-packages>/cmeel.prefix/share/.
 _ERD_DISTRIBUTION = "example-robot-data"
 _ERD_SHARE = Path("cmeel.prefix") / "share" / "example-robot-data"
 # URDFs write mesh paths as package://example-robot-data/robots/…, relative to the share dir's parent.
 URDF_PACKAGE_PREFIX = "package://example-robot-data/"
-
-MODELS_ENV_VAR = "VSREDUND_MODELS"
 
 
 @cache
@@ -36,20 +37,3 @@ def example_robot_data_dir() -> Path:
     if not (share / "robots").is_dir():
         raise ModelError(f"{_ERD_DISTRIBUTION} is installed but {share / 'robots'} does not exist")
     return share
-
-
-def models_dir() -> Path:
-    """vsredund's ``models/`` directory (robot.toml + scene.xml per robot).
-
-    ``$VSREDUND_MODELS`` wins; otherwise the repository's models/ next to src/ (editable install).
-    """
-    override = os.environ.get(MODELS_ENV_VAR)
-    path = Path(override) if override else Path(__file__).resolve().parents[3] / "models"
-    if not path.is_dir():
-        raise ModelError(f"models directory {path} not found; set ${MODELS_ENV_VAR} to vsredund's models/")
-    return path
-
-
-def available_robots() -> list[str]:
-    """Names of the robots under models/ (each a directory holding robot.toml)."""
-    return sorted(p.parent.name for p in models_dir().glob("*/robot.toml"))
