@@ -33,7 +33,7 @@ print(json.dumps(compute_metrics(traj), default=float))
 def _path(name: str):
     paths = scenario_paths()
     if name not in paths:
-        pytest.skip(f"scenario {name} does not exist yet (scenarios/{name}.toml)")
+        pytest.skip(f"scenario {name} does not exist yet (vsredund/data/scenarios/{name}.toml)")
     return paths[name]
 
 

@@ -1,7 +1,7 @@
 """Panda joint-limit pair (issue 7): P_e + iterative avoidance vs P_lambda + beta + the same task, same start.
 
 On the Panda J_e (8x7) has rank 6, so P_e keeps one self-motion direction. The assertions are the measured
-outcomes documented in scenarios/panda-jointlimit-{classic,large}.toml: without avoidance the classical run
+outcomes documented in the bundled panda-jointlimit-{classic,large}.toml: without avoidance the classical run
 stops at joint 7's limit; with it, the self-motion alone keeps joint 7 clear; the large operator keeps it
 above the stated bound too and converges, but not further from the limit than P_e does here."""
 
@@ -16,7 +16,7 @@ from vsredund.build import build_loop
 from vsredund.metrics import compute_metrics
 from vsredund.scenario import parse_scenario, resolve_scenario
 
-MARGIN_BOUND_RAD = 0.3  # the bound stated in scenarios/panda-jointlimit-large.toml
+MARGIN_BOUND_RAD = 0.3  # the bound stated in the bundled panda-jointlimit-large.toml
 JOINT7 = 6  # panda_joint7, index in q
 Q7_MAX_RAD = 2.8973
 

@@ -11,7 +11,7 @@ from vsredund.errors import ScenarioError
 from vsredund.metrics import compute_metrics
 from vsredund.scenario import parse_scenario
 
-MARGIN_BOUND_RAD = 0.15  # the bound stated in scenarios/ur5-jointlimit-*.toml
+MARGIN_BOUND_RAD = 0.15  # the bound stated in the bundled ur5-jointlimit-*.toml
 
 
 def test_ur5_classic_projector_lets_the_wrist_overshoot_towards_its_limit(run_scenario):
