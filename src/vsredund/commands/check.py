@@ -130,6 +130,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         type=Path,
         default=None,
         metavar="DIR",
-        help="golden files folder, <DIR>/<scenario name>.json (default: the repository's tests/golden)",
+        help="golden files folder, <DIR>/<scenario name>.json (default: tests/golden of the checkout vsredund runs "
+        "from; required with an installed wheel)",
     )
     p.set_defaults(func=_cmd_check)
