@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from vsredund.cli import main
+from vsredund.config import load_scenario, scenario_paths, scenarios_dir
 from vsredund.errors import ServoStop
 from vsredund.metrics import compute_metrics
-from vsredund.scenario import load_scenario, scenario_paths, scenarios_dir
 
 ARM_KINEMATIC = ["panda-case2b", "panda-case3e", "ur5-case2b", "ur5-case3e", "ur5-classic", "panda-classic"]
 SCENARIOS = scenarios_dir()  # the bundled ones (package data)

@@ -18,10 +18,11 @@ import pytest
 import vsredund
 from vsredund import check as chk
 from vsredund import resources
+from vsredund.check import golden
 from vsredund.cli import main
+from vsredund.config import resolve_scenario, scenario_paths, scenarios_dir
 from vsredund.errors import ModelError
 from vsredund.robot.description import load_description
-from vsredund.scenario import resolve_scenario, scenario_paths, scenarios_dir
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "src" / "vsredund" / "data"
@@ -59,7 +60,7 @@ def test_an_installed_package_is_not_a_checkout(tmp_path, monkeypatch):
 
 
 def test_check_without_a_checkout_asks_for_golden(tmp_path, monkeypatch, capsys):
-    monkeypatch.setattr(chk, "source_checkout", lambda: None)
+    monkeypatch.setattr(golden, "source_checkout", lambda: None)
     assert main(["check", "paper-case2b"]) == 2
     assert "pass --golden DIR" in capsys.readouterr().err
     assert main(["check", "paper-case2b", "--golden", str(ROOT / "tests" / "golden")]) == 0
@@ -87,7 +88,12 @@ def _normalise(name: str) -> str:
 
 def test_every_imported_distribution_is_declared():
     project = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))["project"]
-    declared = {_normalise(re.split(r"[<>=!~;\[ ]", d, maxsplit=1)[0]) for d in project["dependencies"]}
+    # an optional import (guarded, with a message naming the package) may be declared in an extra instead
+    requirements = [
+        *project["dependencies"],
+        *(r for extra in project["optional-dependencies"].values() for r in extra),
+    ]
+    declared = {_normalise(re.split(r"[<>=!~;\[ ]", r, maxsplit=1)[0]) for r in requirements}
     providers = importlib.metadata.packages_distributions()
     imported = _third_party_imports()
     assert {"numpy", "mujoco", "pinocchio", "cv2", "pyarrow"} <= imported  # the scan sees function-level imports

@@ -10,13 +10,13 @@ import numpy as np
 import pytest
 
 from vsredund.cli import main
+from vsredund.config import load_scenario, parse_scenario, scenario_paths, scenarios_dir
 from vsredund.errors import ScenarioError
 from vsredund.metrics import compute_metrics
 from vsredund.record.files import read_trajectory_csv
-from vsredund.scenario import load_scenario, parse_scenario, scenario_paths, scenarios_dir
 
 SCENARIOS = scenarios_dir()  # the bundled ones (package data)
-RENDERED = [n for n, p in scenario_paths().items() if load_scenario(p).vision_features == "rendered"]
+RENDERED = [n for n, p in scenario_paths().items() if load_scenario(p).features == "rendered"]
 
 
 def test_rendered_panda_converges_to_the_detection_noise_bound(run_scenario):
@@ -43,11 +43,11 @@ def test_target_out_of_view_stops_safely(tmp_path):
 
 def test_arm_scenarios_are_rendered_by_default_and_analytic_stays_selectable():
     raw = {"name": "x", "plant": "panda", "camera": {"start": [0, 0, 0.6, 0, 0, 0], "goal": [0, 0, 0.3, 0, 0, 0]}}
-    assert parse_scenario(raw, "f.toml").vision_features == "rendered"
-    assert parse_scenario({**raw, "vision": {"features": "analytic"}}, "f.toml").vision_features == "analytic"
-    assert parse_scenario({**raw, "plant": "free-camera"}, "f.toml").vision_features == "analytic"
+    assert parse_scenario(raw, "f.toml").features == "rendered"
+    assert parse_scenario({**raw, "vision": {"features": "analytic"}}, "f.toml").features == "analytic"
+    assert parse_scenario({**raw, "plant": "free-camera"}, "f.toml").features == "analytic"
     assert {"panda-case3e", "panda-case2b", "ur5-case3e", "panda-taught", "panda-occluded"} <= set(RENDERED)
-    assert load_scenario(SCENARIOS / "panda-case3e-analytic.toml").vision_features == "analytic"
+    assert load_scenario(SCENARIOS / "panda-case3e-analytic.toml").features == "analytic"
 
 
 @pytest.mark.parametrize("name", RENDERED)
@@ -105,7 +105,7 @@ def test_taught_desired_features_and_estimated_depth_converge(run_scenario):
     assert m["depth_error_mm"] < 1.5 and m["depth_error_mm_max"] < 5.0  # estimated Z along the run vs the truth
     analytic_goal = load_scenario(SCENARIOS / "panda-case3e.toml")
     s_star_analytic = np.array([[-0.2, -0.2], [0.2, -0.2], [0.2, 0.2], [-0.2, 0.2]]).reshape(-1)
-    assert analytic_goal.goal == load_scenario(SCENARIOS / "panda-taught.toml").goal
+    assert analytic_goal.camera.goal == load_scenario(SCENARIOS / "panda-taught.toml").camera.goal
     assert 0.0 < np.abs(traj.s_star - s_star_analytic).max() < 0.5 / 207.8  # from the image, not the model
 
 
@@ -115,7 +115,7 @@ def test_taught_desired_features_and_estimated_depth_converge(run_scenario):
         ({"features": "analytic"}, "estimated", "[controller] depth = 'estimated' needs rendered features"),
         ({"features": "analytic", "desired": "taught"}, "current", "[vision] desired = 'taught' needs rendered"),
         ({"features": "analytic", "occluder_at": 1.0}, "current", "[vision] occluder_at needs rendered features"),
-        ({"occluder_at": -1.0}, "current", "[vision] occluder_at must be >= 0 s"),
+        ({"occluder_at": -1.0}, "current", "[vision] occluder_at must be >= 0"),
         (None, "estimated", "[controller] depth = 'estimated' needs rendered features"),
     ],
 )
@@ -134,7 +134,7 @@ def test_image_only_options_need_rendered_features(vision, depth, message):
 
 
 def test_occluder_is_out_of_sight_until_placed():
-    from vsredund.sim.mujoco_arm import MujocoArm
+    from vsredund.sim.mujoco import MujocoArm
 
     with MujocoArm("panda") as arm:
         before = arm.render_wrist(60.0, 160, 120).copy()
@@ -150,14 +150,13 @@ def test_occluder_is_out_of_sight_until_placed():
 def test_supersampled_antialiasing_is_a_box_filter_of_the_larger_render(tmp_path):
     """[vision] antialiasing = "supersample": the wrist image is the 2×2 mean of a 2× larger render, and the
     corners detected on it stay sub-pixel accurate."""
-    import dataclasses
 
     from vsredund.build import build_loop
-    from vsredund.scenario import load_scenario
+    from vsredund.config import load_scenario
     from vsredund.vision.rendered import SUPERSAMPLE, render_wrist_image
 
-    scenario = dataclasses.replace(
-        load_scenario(SCENARIOS / "panda-case3e.toml"), vision_antialiasing="supersample", max_iterations=5
+    scenario = load_scenario(SCENARIOS / "panda-case3e.toml").with_(
+        vision={"antialiasing": "supersample"}, max_iterations=5
     )
     loop = build_loop(scenario)
     sim, camera = loop.plant.sim, loop.plant.source.camera

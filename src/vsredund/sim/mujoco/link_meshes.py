@@ -11,30 +11,21 @@ and re-orientation MuJoCo applies to meshes when compiling. The body frames are 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
+import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-# mujoco through mujoco_arm, which chooses the headless GL backend before mujoco is first imported
-from vsredund.sim.mujoco_arm import ROBOT_PREFIX, MujocoArm, mujoco
+from vsredund.plant import LinkMesh
+from vsredund.sim.mujoco.rotations import rotation_from_quat
+from vsredund.sim.mujoco.scene import ROBOT_PREFIX
+from vsredund.sim.mujoco.simulator import MujocoArm
 
 if TYPE_CHECKING:
     from vsredund.robot.description import RobotDescription
 
-
-@dataclass(frozen=True)
-class LinkMesh:
-    link: str  # URDF link name (MuJoCo body name without the ``robot/`` prefix)
-    vertices: NDArray[np.float64]  # V×3 [m], geom frame
-    faces: NDArray[np.int64]  # F×3 vertex indices, counter-clockwise seen from outside
-    T_link_mesh: NDArray[np.float64]  # 4×4 geom pose in the link frame
-    rgb: tuple[int, int, int]  # 0–255, the geom's colour
-
-    def __iter__(self):  # type: ignore[no-untyped-def]
-        """Unpacks as the tuple RerunObserver expects: (link, vertices, faces, T_link_mesh, rgb)."""
-        return iter((self.link, self.vertices, self.faces, self.T_link_mesh, self.rgb))
+__all__ = ["arm_link_meshes", "model_link_meshes"]
 
 
 def _box(half: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
@@ -56,9 +47,7 @@ def _box(half: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.int
 
 def _pose(pos: NDArray[np.float64], quat: NDArray[np.float64]) -> NDArray[np.float64]:
     T = np.eye(4)
-    R = np.empty(9)
-    mujoco.mju_quat2Mat(R, np.asarray(quat, dtype=np.float64))
-    T[:3, :3] = R.reshape(3, 3)
+    T[:3, :3] = rotation_from_quat(quat)
     T[:3, 3] = pos
     return T
 
@@ -81,9 +70,9 @@ def model_link_meshes(model: mujoco.MjModel, prefix: str = ROBOT_PREFIX) -> list
             vertices, faces = _box(model.geom_size[g].astype(np.float64))
         else:
             continue
-        rgb = tuple(round(255 * float(c)) for c in model.geom_rgba[g][:3])
+        r, gr, b = (round(255 * float(c)) for c in model.geom_rgba[g][:3])
         T = _pose(model.geom_pos[g], model.geom_quat[g])
-        out.append(LinkMesh(body[len(prefix) :], vertices, faces, T, rgb))  # type: ignore[arg-type]
+        out.append(LinkMesh(body[len(prefix) :], vertices, faces, T, (r, gr, b)))
     return out
 
 
