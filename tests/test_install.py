@@ -2,7 +2,7 @@
 runs from an unrelated working directory, with its scenarios and robot models as package data and the
 golden files named on the command line.
 
-Slow (about a minute, most of it pip unpacking ~2 GB of dependencies) and needs the package registry or
+Slow (20-150 s on 2 shared cores, nearly all of it pip writing ~2 GB of dependencies) and needs the registry or
 pip's cache for the dependencies; deselect with ``-m "not slow"``.
 """
 
