@@ -5,18 +5,17 @@ safely (nothing applied, reason recorded, outputs written, exit 1)."""
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from vsredund.cli import main
-from vsredund.config import load_scenario, parse_scenario, scenario_paths
+from vsredund.config import load_scenario, parse_scenario, scenario_paths, scenarios_dir
 from vsredund.errors import ScenarioError
 from vsredund.metrics import compute_metrics
 from vsredund.record.files import read_trajectory_csv
 
-SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+SCENARIOS = scenarios_dir()  # the bundled ones (package data)
 RENDERED = [n for n, p in scenario_paths().items() if load_scenario(p).features == "rendered"]
 
 

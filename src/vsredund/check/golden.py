@@ -33,6 +33,7 @@ from typing import Any
 
 from vsredund.check.values import is_number
 from vsredund.errors import VsredundError
+from vsredund.resources import package_dir, source_checkout
 
 DETERMINISTIC, RENDERED = "deterministic", "rendered"
 SPEC_KEYS = ("equals", "value", "abs", "rel", "min", "max", "ignore", "note")
@@ -43,8 +44,15 @@ class GoldenError(VsredundError):
 
 
 def golden_dir() -> Path:
-    """The repository's tests/golden/ folder (checkout or editable install)."""
-    return Path(__file__).resolve().parents[3] / "tests" / "golden"
+    """The project's tests/golden/ when vsredund is imported from its checkout (editable install or
+    ``PYTHONPATH=src``); an installed wheel has no golden files, so the caller must name a folder."""
+    checkout = source_checkout()
+    if checkout is None or not (checkout / "tests" / "golden").is_dir():
+        raise GoldenError(
+            f"no golden files to compare with: vsredund is installed at {package_dir()}, not run from its "
+            "checkout; pass --golden DIR (a checkout's tests/golden, or your own folder of <scenario name>.json)"
+        )
+    return checkout / "tests" / "golden"
 
 
 def validate_spec(source: str, metric: str, spec: Any) -> None:

@@ -1,6 +1,7 @@
 """Scenario configuration: frozen, validated sections with enums, and the TOML loader.
 
-The bottom layer of vsredund (it imports nothing else of the package but :mod:`vsredund.errors`)."""
+The bottom layer of vsredund (it imports nothing else of the package but :mod:`vsredund.errors` and the
+package data's :mod:`vsredund.resources`)."""
 
 from vsredund.config.enums import (
     Antialiasing,

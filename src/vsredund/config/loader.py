@@ -3,7 +3,6 @@ refuses unknown tables and tables that do not apply to the plant, and adds the f
 
 from __future__ import annotations
 
-import os
 import tomllib
 from pathlib import Path
 from typing import Any
@@ -11,9 +10,9 @@ from typing import Any
 from vsredund.config.fields import ConfigError
 from vsredund.config.sections import Scenario
 from vsredund.errors import ScenarioError
+from vsredund.resources import bundled_scenario_paths, bundled_scenarios_dir
 
 __all__ = [
-    "SCENARIOS_ENV_VAR",
     "TABLES",
     "load_scenario",
     "parse_scenario",
@@ -57,28 +56,20 @@ def load_scenario(path: Path | str) -> Scenario:
     return parse_scenario(raw, str(path), path)
 
 
-SCENARIOS_ENV_VAR = "VSREDUND_SCENARIOS"
-
-
 def scenarios_dir() -> Path:
-    """The bundled scenarios/ folder: ``$VSREDUND_SCENARIOS`` if set, else the checkout's (editable install)."""
-    override = os.environ.get(SCENARIOS_ENV_VAR)
-    path = Path(override) if override else Path(__file__).resolve().parents[3] / "scenarios"
-    if not path.is_dir():
-        raise ScenarioError(
-            f"scenarios directory {path} not found: install vsredund from a checkout (pip install -e .) "
-            f"or set ${SCENARIOS_ENV_VAR} to its scenarios/ folder"
-        )
-    return path
+    """The bundled scenarios folder (package data, ``vsredund/data/scenarios``)."""
+    return bundled_scenarios_dir()
 
 
 def scenario_paths(directory: Path | None = None) -> dict[str, Path]:
-    directory = directory or scenarios_dir()
+    """{name: path} of the ``*.toml`` files in `directory`, by default the bundled scenarios."""
+    if directory is None:
+        return bundled_scenario_paths()
     return {p.stem: p for p in sorted(directory.glob("*.toml"))}
 
 
 def resolve_scenario(name_or_path: str) -> Path:
-    """A scenario name from scenarios/ or a path to a .toml file."""
+    """A bundled scenario's name or a path to a .toml file (anywhere)."""
     candidate = Path(name_or_path)
     if candidate.suffix == ".toml" or candidate.exists():
         if not candidate.is_file():
