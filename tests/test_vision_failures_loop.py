@@ -53,7 +53,7 @@ def _rendered_panda_scenario() -> Path:
             and s.robot.mode == "kinematic"
             and s.vision.desired == "analytic"
             and s.vision.occluder_at_s is None
-            and s.vision.noise_px_std == 0.0
+            and s.vision.noise_grey_std == 0.0
             and s.vision.blur_px == 0.0
             and s.controller.depth != "estimated"
             and s.joint_limits is None

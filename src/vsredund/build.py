@@ -73,7 +73,7 @@ def build_loop(scenario: Scenario) -> ServoLoop:
     if scenario.plant.is_arm:
         return build_arm_loop(scenario)
     corners = square_corners(scenario.target.side_m)
-    s_star, Z_star = project_points(pose_from_vector(np.array(scenario.camera.goal)), corners)
+    s_star, Z_star = _desired_features(scenario, pose_from_vector(np.array(scenario.camera.goal)), corners)
     plant = FreeCamera(
         pose_from_vector(np.array(scenario.camera.start)),
         corners,
@@ -81,6 +81,16 @@ def build_loop(scenario: Scenario) -> ServoLoop:
         max_angular_speed_rad=scenario.max_angular_speed_rad,
     )
     return _servo_loop(scenario, plant, s_star, Z_star, secondary_tasks(scenario))
+
+
+def _desired_features(
+    scenario: Scenario, T_cam_target_goal: np.ndarray, corners: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """s* and Z* from [camera] goal; a goal whose corners are not all in front of the camera is bad input."""
+    try:
+        return project_points(T_cam_target_goal, corners)
+    except ValueError as exc:
+        raise ScenarioError(f"{scenario.label}: [camera] goal = {list(scenario.camera.goal)}: {exc}") from None
 
 
 def depth_mode(scenario: Scenario) -> DepthMode:
@@ -218,7 +228,7 @@ def build_arm_loop(scenario: Scenario) -> ServoLoop:
     kin, q_start, T_world_target = arm_start(scenario)
     corners = square_corners(scenario.target.side_m)
     T_cam_target_goal = pose_from_vector(np.array(scenario.camera.goal))
-    s_star, Z_star = project_points(T_cam_target_goal, corners)
+    s_star, Z_star = _desired_features(scenario, T_cam_target_goal, corners)
     if scenario.secondary.joint_velocity is not None:
         _joint_vector(scenario, "[secondary] joint_velocity", scenario.secondary.joint_velocity, kin.n)
 
@@ -242,7 +252,18 @@ def build_arm_loop(scenario: Scenario) -> ServoLoop:
         source, s_star, Z_star, camera = _rendered_source(
             scenario, kin, sim, corners, T_world_target, T_cam_target_goal, s_star, Z_star, q_start, extra_metrics
         )
-    plant = ArmPlant(kin, q_start, T_world_target, source, corners, camera, mode=scenario.robot.mode, sim=sim)
+    plant = ArmPlant(
+        kin,
+        q_start,
+        T_world_target,
+        source,
+        corners,
+        camera,
+        mode=scenario.robot.mode,
+        sim=sim,
+        max_linear_speed=scenario.max_linear_speed,
+        max_angular_speed_rad=scenario.max_angular_speed_rad,
+    )
     tasks = secondary_tasks(scenario, kin.q_min, kin.q_max)
     return _servo_loop(scenario, plant, s_star, Z_star, tasks, extra_metrics)
 
@@ -278,7 +299,7 @@ def _rendered_source(
         corners,
         s_star,
         sync_joints=scenario.robot.mode is RobotMode.KINEMATIC,
-        noise_std_grey=vision.noise_px_std,
+        noise_std_grey=vision.noise_grey_std,
         blur_sigma_px=vision.blur_px,
         side_m=scenario.target.side_m,
         estimate_depth=scenario.controller.depth is DepthChoice.ESTIMATED,

@@ -105,10 +105,19 @@ def _dark_box(image: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.nonzero(image.mean(axis=2) < 60)
 
 
+def _board_under_camera(arm) -> np.ndarray:
+    """A face-up board on the floor right under the camera (which looks straight down at home): the image
+    tests below want the square centred, wherever the model's default target is."""
+    T_world_target = np.eye(4)
+    T_world_target[:2, 3] = arm.camera_pose()[:2, 3]
+    T_world_target[2, 3] = 0.001
+    return T_world_target
+
+
 def test_wrist_image_at_home_shows_the_square_where_the_pinhole_model_puts_it(pair) -> None:
     arm, kin = pair
     arm.set_q(kin.q_home)
-    arm.set_target(arm.description.T_world_target, 0.2)
+    arm.set_target(_board_under_camera(arm), 0.2)
     image = arm.render_wrist(FOVY_DEG, WIDTH, HEIGHT)
     assert image.shape == (HEIGHT, WIDTH, 3) and image.dtype == np.uint8
     rows, cols = _dark_box(image)
@@ -132,7 +141,7 @@ def test_image_axes_follow_the_vision_convention(pair) -> None:
     arm, kin = pair
     arm.set_q(kin.q_home)
     T_world_cam = arm.camera_pose()
-    T0 = arm.description.T_world_target
+    T0 = _board_under_camera(arm)
     centroids = {}
     for axis in (0, 1):
         T = T0.copy()

@@ -77,10 +77,18 @@ def setting(
     unit: str = "",
     valid: Range | None = None,
     required: bool = False,
+    default_text: str | None = None,
 ) -> Any:
     """Declare one key of a section. `key` is the TOML name when it differs from the field's (e.g. ``dt``);
-    `valid` is the accepted range of a number."""
-    metadata = {"doc": doc, "key": key, "unit": unit, "range": valid, "required": required}
+    `valid` is the accepted range of a number; `default_text` documents a default resolved later (None)."""
+    metadata = {
+        "doc": doc,
+        "key": key,
+        "unit": unit,
+        "range": valid,
+        "required": required,
+        "default_text": default_text,
+    }
     if required:
         return field(metadata=metadata)
     return field(default=default, metadata=metadata)
@@ -208,6 +216,8 @@ class Section:
     """
 
     TABLE: ClassVar[str] = ""
+    # former key names → what replaced them, so an old file gets a pointer rather than "unknown key"
+    RENAMED: ClassVar[Mapping[str, str]] = {}
 
     def __post_init__(self) -> None:
         hints = _hints(type(self))
@@ -220,6 +230,11 @@ class Section:
             if coerced is not value:
                 object.__setattr__(self, f.name, coerced)
         self.check()
+
+    def is_default(self, name: str) -> bool:
+        """Whether field `name` still has its declared default (for keys that only act in some cases)."""
+        f = next(f for f in dataclasses.fields(self) if f.name == name)  # type: ignore[arg-type]
+        return bool(getattr(self, name) == f.default)
 
     def check(self) -> None:
         """Cross-field rules of the section (override); raise ConfigError via :meth:`fail`."""
@@ -236,6 +251,9 @@ class Section:
         """Build from a {toml key: value} table; unknown keys are refused, naming the known ones."""
         by_key = {toml_key(f): f.name for f in _settings(cls)}
         unknown = [k for k in values if k not in by_key]
+        renamed = [k for k in unknown if k in cls.RENAMED]
+        if renamed:
+            raise ConfigError(f"{cls.where(renamed[0])} was renamed: use {cls.RENAMED[renamed[0]]}")
         if unknown:
             known = ", ".join(by_key)
             raise ConfigError(f"{cls.where(unknown[0])}: unknown key (known keys: {known})")
@@ -274,6 +292,8 @@ def describe(cls: type[Section]) -> list[tuple[str, str, str, str, str]]:
             continue
         if f.metadata.get("required"):
             default = "required"
+        elif f.metadata.get("default_text"):
+            default = f.metadata["default_text"]
         else:
             d = f.default
             default = "none" if d is None else repr(d.value if isinstance(d, Enum) else d)

@@ -36,7 +36,7 @@ def parse_scenario(raw: dict[str, Any], source: str, path: Path | None = None) -
         if raw.get("plant") == "free-camera":
             for table in _ARM_TABLES:  # even with default values: a table that is given must act
                 if table in raw:
-                    raise ConfigError(f"[{table}] only applies to arm plants (panda, ur5)")
+                    raise ConfigError(f"[{table}] only applies to arm plants (panda, ur5), not to free-camera")
         scenario: Scenario = Scenario.from_mapping(raw, path=path)
     except ConfigError as exc:
         raise ScenarioError(f"{source}: {exc}") from None

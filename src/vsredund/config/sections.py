@@ -18,7 +18,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -37,7 +37,23 @@ from vsredund.config.enums import (
 )
 from vsredund.config.fields import NON_NEGATIVE, POSITIVE, ConfigError, Range, Section, Vec6, internal, setting
 
+# Load-time bounds: beyond them the first iteration cannot be computed meaningfully (overflow, a projection
+# through the optical centre, a render the GL context cannot allocate), so the file is refused (exit 2).
+MAX_SIDE_M = 10.0
+MAX_DISTANCE_M = 100.0
+MAX_THETAU_DEG = 360.0
+MIN_DEPTH_M = 1e-3
+MAX_FOVY_DEG = 180.0
+MAX_IMAGE_PX = 4096
+# Default convergence thresholds on ||e|| (normalised coordinates). Analytic features are exact, so 1e-4 is
+# the paper's; rendered corners carry ~0.1 px RMS detection error, 0.1 / 208 px of focal length = 5e-4 per
+# coordinate, sqrt(8) x 5e-4 = 1.4e-3 for the eight: 2e-3 is the smallest value they reach reliably (README).
+ANALYTIC_TOLERANCE = 1e-4
+RENDERED_TOLERANCE = 2e-3
+
 __all__ = [
+    "ANALYTIC_TOLERANCE",
+    "RENDERED_TOLERANCE",
     "CameraConfig",
     "ControllerConfig",
     "JointLimitsConfig",
@@ -52,10 +68,18 @@ __all__ = [
 @dataclass(frozen=True)
 class TargetConfig(Section):
     TABLE = "target"
-    side_m: float = setting(0.2, "side of the square target", key="side", unit="m", valid=POSITIVE)
-    pose: Vec6 | None = setting(
-        None, "arms: target pose in the world frame (default: the robot model's)", unit="m, deg"
+    side_m: float = setting(
+        0.2, "side of the square target", key="side", unit="m", valid=Range(0.0, MAX_SIDE_M, high_included=True)
     )
+    pose: Vec6 | None = setting(
+        None,
+        "arms: target pose in the world frame (default: the robot model's, [0.45, 0, 0.001, 180, 0, 0] for both)",
+        unit="m, deg",
+    )
+
+    def check(self) -> None:
+        if self.pose is not None:
+            _check_pose(self, "pose", self.pose)
 
 
 @dataclass(frozen=True)
@@ -63,15 +87,26 @@ class CameraConfig(Section):
     TABLE = "camera"
     start: Vec6 = setting(None, "initial target pose in the camera frame", unit="m, deg", required=True)
     goal: Vec6 = setting(None, "desired target pose in the camera frame", unit="m, deg", required=True)
-    fovy_deg: float = setting(60.0, "arms: vertical field of view", key="fovy", unit="deg", valid=POSITIVE)
-    width_px: int = setting(320, "arms: image width", key="width", unit="px", valid=POSITIVE)
-    height_px: int = setting(240, "arms: image height", key="height", unit="px", valid=POSITIVE)
+    fovy_deg: float = setting(
+        60.0, "rendered: vertical field of view", key="fovy", unit="deg", valid=Range(0.0, MAX_FOVY_DEG)
+    )
+    width_px: int = setting(
+        320, "rendered: image width", key="width", unit="px", valid=Range(1, MAX_IMAGE_PX, True, True)
+    )
+    height_px: int = setting(
+        240, "rendered: image height", key="height", unit="px", valid=Range(1, MAX_IMAGE_PX, True, True)
+    )
 
     def check(self) -> None:
         for key in ("start", "goal"):
-            tz = getattr(self, key)[2]
-            if tz <= 0:
-                self.fail(key, f"must have the target in front of the camera (tz > 0), got tz = {tz}")
+            pose = getattr(self, key)
+            _check_pose(self, key, pose)
+            tz = pose[2]
+            if tz < MIN_DEPTH_M:  # the projection x = X/Z needs Z well away from 0
+                self.fail(
+                    key,
+                    f"must have the target in front of the camera, at tz >= {MIN_DEPTH_M} m, got tz = {tz} m",
+                )
 
 
 @dataclass(frozen=True)
@@ -139,7 +174,13 @@ class VisionConfig(Section):
     desired: DesiredSource = setting(
         DesiredSource.ANALYTIC, "s*: projection of [camera] goal, or taught: detected in the image rendered at the goal"
     )
-    noise_px_std: float = setting(0.0, "rendered: Gaussian image noise", unit="grey levels", valid=NON_NEGATIVE)
+    # The noise is added to the 8-bit image, so its unit is grey levels; it was once misnamed noise_px_std.
+    RENAMED: ClassVar[Mapping[str, str]] = {
+        "noise_px_std": "noise_grey_std (the noise is in grey levels 0-255, not pixels)"
+    }
+    noise_grey_std: float = setting(
+        0.0, "rendered: Gaussian noise added to every pixel", unit="grey levels (0-255)", valid=NON_NEGATIVE
+    )
     blur_px: float = setting(0.0, "rendered: Gaussian blur sigma", unit="px", valid=NON_NEGATIVE)
     occluder_at_s: float | None = setting(
         None,
@@ -175,8 +216,28 @@ class JointLimitsConfig(Section):
     )
     gain: float = setting(1.0, "gradient: g = -gain * grad h", unit="rad/s", valid=POSITIVE)
 
+    def check(self) -> None:
+        # each key acts for one task only: a key of the other task would be accepted and ignored
+        iterative_only = ("rho1", "lambda_tune", "recovery_gain", "pivot_floor", "max_correction")
+        others = ("gain",) if self.task is JointLimitTask.ITERATIVE else iterative_only
+        for key in others:
+            if not self.is_default(key):
+                other = "gradient" if self.task is JointLimitTask.ITERATIVE else "iterative"
+                self.fail(key, f"only applies to task = {other!r}, not {self.task.value!r}")
 
-_ARM_ONLY = "only applies to arm plants (panda, ur5)"
+
+_ARM_ONLY = "only applies to arm plants (panda, ur5), not to free-camera"
+
+
+def _check_pose(section: Section, key: str, pose: Vec6) -> None:
+    """Bounds that keep the first iteration computable: a pose farther than MAX_DISTANCE_M or a rotation
+    vector longer than MAX_THETAU_DEG is a typo, not an experiment (and its squares overflow)."""
+    distance = math.hypot(*pose[:3])
+    if distance > MAX_DISTANCE_M:
+        section.fail(key, f"translation must be within {MAX_DISTANCE_M:g} m, got |t| = {distance:.3g} m")
+    angle = math.hypot(*pose[3:])
+    if angle > MAX_THETAU_DEG:
+        section.fail(key, f"rotation theta-u must be within {MAX_THETAU_DEG:g} deg, got |theta-u| = {angle:.3g} deg")
 
 
 @dataclass(frozen=True)
@@ -191,12 +252,18 @@ class Scenario(Section):
     description: str = setting("", "one line shown by `vsredund list`")
     dt_s: float = setting(0.04, "control period", key="dt", unit="s", valid=POSITIVE)
     max_iterations: int = setting(1500, "iteration budget", valid=POSITIVE)
-    tolerance: float = setting(1e-4, "converged once ||e|| < tolerance", valid=POSITIVE)
+    tolerance_given: float | None = setting(
+        None,
+        "converged once ||e|| < tolerance",
+        key="tolerance",
+        valid=POSITIVE,
+        default_text=f"{ANALYTIC_TOLERANCE:g} analytic, {RENDERED_TOLERANCE:g} rendered",
+    )
     max_linear_speed: float | None = setting(
-        None, "optional saturation of ||v||, scales the whole twist", unit="m/s", valid=POSITIVE
+        None, "optional bound on the camera's ||v||: scales the whole command (q̇ on arms)", unit="m/s", valid=POSITIVE
     )
     max_angular_speed: float | None = setting(
-        None, "optional saturation of ||w||, scales the whole twist", unit="deg/s", valid=POSITIVE
+        None, "optional bound on the camera's ||w||: scales the whole command (q̇ on arms)", unit="deg/s", valid=POSITIVE
     )
     target: TargetConfig = field(default_factory=TargetConfig)
     controller: ControllerConfig = field(default_factory=ControllerConfig)
@@ -222,23 +289,41 @@ class Scenario(Section):
                 if value is not None:
                     raise ConfigError(f"{where} {_ARM_ONLY}")
         if self.features is not FeatureSource.RENDERED:
+            camera, vision = self.camera, self.vision
             needs_image = (
                 ("[controller] depth = 'estimated'", self.controller.depth is DepthChoice.ESTIMATED),
                 ("[vision] desired = 'taught'", self.vision.desired is DesiredSource.TAUGHT),
                 ("[vision] occluder_at", self.vision.occluder_at_s is not None),
+                ("[vision] noise_grey_std", not vision.is_default("noise_grey_std")),
+                ("[vision] blur_px", not vision.is_default("blur_px")),
+                ("[vision] antialiasing", not vision.is_default("antialiasing")),
+                ("[camera] fovy", not camera.is_default("fovy_deg")),
+                ("[camera] width", not camera.is_default("width_px")),
+                ("[camera] height", not camera.is_default("height_px")),
             )
             for what, used in needs_image:
                 if used:
                     raise ConfigError(
                         f"{what} needs rendered features: an arm plant with [vision] features = 'rendered' "
-                        "(the depth, the taught corners and the occluder come from the image)"
+                        f"(the image, its corruptions and the camera intrinsics do not exist for {self._source_text})"
                     )
+
+    @property
+    def _source_text(self) -> str:
+        return "the free camera" if not self.plant.is_arm else f"{self.plant.value} with analytic features"
 
     # --- what the loop needs, derived -------------------------------------------------------------
     @property
     def features(self) -> FeatureSource:
         """Where the features come from: the free camera has no image, its features are the projection."""
         return self.vision.features if self.plant.is_arm else FeatureSource.ANALYTIC
+
+    @property
+    def tolerance(self) -> float:
+        """The file's tolerance, else the default of the feature source: rendered corners cannot reach 1e-4."""
+        if self.tolerance_given is not None:
+            return self.tolerance_given
+        return RENDERED_TOLERANCE if self.features is FeatureSource.RENDERED else ANALYTIC_TOLERANCE
 
     @property
     def max_angular_speed_rad(self) -> float | None:

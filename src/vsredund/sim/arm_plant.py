@@ -10,9 +10,11 @@ the plant integrates q in one of two modes:
 Where the features come from is a separate :class:`FeatureSource` (analytic projection here, rendered
 images + corner detection in :mod:`vsredund.vision`), so the measurement step can be swapped.
 
-Safety, enforced here and recorded: the joint-velocity limits of the URDF are met by scaling the whole
-q̇ (its direction kept); a command that would take a joint past a position limit within the period is
-never applied — the run stops with the joint's name and limit.
+Safety, enforced here and recorded: the joint-velocity limits of the URDF and the scenario's optional bounds
+on the camera twist J_cam q̇ (``max_linear_speed`` / ``max_angular_speed``, as on the free camera) are met by
+one factor scaling the whole q̇ (its direction kept; the smaller of the two factors meets both, the twist
+being linear in q̇; recorded as ``saturation_scale``); a command that would take a joint past a position
+limit within the period is never applied — the run stops with the joint's name and limit.
 """
 
 from __future__ import annotations
@@ -25,7 +27,7 @@ from numpy.typing import NDArray
 
 from vsredund.config.enums import RobotMode
 from vsredund.errors import ServoStop
-from vsredund.plant import Applied, JointInfo, LinkMesh, Measurement, PlantInfo, PlantReport
+from vsredund.plant import Applied, JointInfo, LinkMesh, Measurement, PlantInfo, PlantReport, saturation_scale
 from vsredund.spatial import inverse
 from vsredund.vision.features import project_points
 from vsredund.vision.source import Features, FeatureSource
@@ -106,6 +108,8 @@ class ArmPlant:
         camera: PinholeCamera | None = None,
         mode: RobotMode = RobotMode.KINEMATIC,
         sim: MujocoArm | None = None,
+        max_linear_speed: float | None = None,
+        max_angular_speed_rad: float | None = None,
     ) -> None:
         mode = RobotMode(mode)
         if mode is RobotMode.DYNAMIC and sim is None:
@@ -120,6 +124,8 @@ class ArmPlant:
         self.q_min, self.q_max, self.qdot_max = kinematics.q_min, kinematics.q_max, kinematics.qdot_max
         self._J_cam = np.zeros((6, self.n_dof))
         self.velocity_saturated_iterations = 0
+        self.max_linear_speed = max_linear_speed  # [m/s] on ||v|| of the camera twist, None: unbounded
+        self.max_angular_speed_rad = max_angular_speed_rad  # [rad/s] on ||ω||
         self._info = PlantInfo(
             n_dof=self.n_dof,
             corners_target_m=corners_target,
@@ -159,6 +165,9 @@ class ArmPlant:
         scale = 1.0 / worst if worst > 1.0 else 1.0
         if scale < 1.0:
             self.velocity_saturated_iterations += 1
+        # The camera-twist bounds, on J_cam q̇ as measured at this iteration (the free camera's rule).
+        scale = min(scale, saturation_scale(self._J_cam @ qdot, self.max_linear_speed, self.max_angular_speed_rad))
+        if scale < 1.0:
             qdot = qdot * scale
         q_next = self.q + qdot * dt_s
         self._check_limits(q_next)
