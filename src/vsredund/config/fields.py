@@ -15,7 +15,7 @@ import typing
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from enum import Enum
-from typing import Any, ClassVar
+from typing import Any, ClassVar, NamedTuple
 
 from vsredund.errors import ScenarioError
 
@@ -23,6 +23,7 @@ __all__ = [
     "NON_NEGATIVE",
     "POSITIVE",
     "ConfigError",
+    "KeyDoc",
     "Range",
     "Section",
     "Vec6",
@@ -281,8 +282,19 @@ def _plain(value: Any) -> Any:
     return value
 
 
-def describe(cls: type[Section]) -> list[tuple[str, str, str, str, str]]:
-    """(key, type, unit, default, doc) for every key of a section, for generated documentation."""
+class KeyDoc(NamedTuple):
+    """One documented key: what the README's format table shows."""
+
+    key: str
+    type: str
+    unit: str
+    default: str
+    valid: str  # the accepted range of a number, "" when any value of the type is accepted
+    doc: str
+
+
+def describe(cls: type[Section]) -> list[KeyDoc]:
+    """Every key of a section (nested sections excepted), for generated documentation."""
     rows = []
     hints = _hints(cls)
     for f in _settings(cls):
@@ -298,6 +310,6 @@ def describe(cls: type[Section]) -> list[tuple[str, str, str, str, str]]:
             d = f.default
             default = "none" if d is None else repr(d.value if isinstance(d, Enum) else d)
         rng: Range | None = f.metadata.get("range")
-        doc = f.metadata["doc"] + (f" ({_must(rng, toml_key(f))})" if rng is not None else "")
-        rows.append((toml_key(f), type_text(tp), f.metadata.get("unit", ""), default, doc))
+        valid = "" if rng is None else rng.text(toml_key(f))
+        rows.append(KeyDoc(toml_key(f), type_text(tp), f.metadata.get("unit", ""), default, valid, f.metadata["doc"]))
     return rows

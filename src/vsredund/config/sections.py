@@ -51,6 +51,14 @@ MAX_IMAGE_PX = 4096
 ANALYTIC_TOLERANCE = 1e-4
 RENDERED_TOLERANCE = 2e-3
 
+
+def _sci(value: float) -> str:
+    """1e-4 rather than 1e-04 or 0.0001, as the README writes tolerances."""
+    return f"{value:.0e}".replace("e-0", "e-")
+
+
+_POSE_BOUNDS = f" (tz >= {MIN_DEPTH_M * 1e3:g} mm, |t| <= {MAX_DISTANCE_M:g} m, |theta-u| <= {MAX_THETAU_DEG:g} deg)"
+
 __all__ = [
     "ANALYTIC_TOLERANCE",
     "RENDERED_TOLERANCE",
@@ -85,8 +93,8 @@ class TargetConfig(Section):
 @dataclass(frozen=True)
 class CameraConfig(Section):
     TABLE = "camera"
-    start: Vec6 = setting(None, "initial target pose in the camera frame", unit="m, deg", required=True)
-    goal: Vec6 = setting(None, "desired target pose in the camera frame", unit="m, deg", required=True)
+    start: Vec6 = setting(None, "initial target pose in the camera frame" + _POSE_BOUNDS, unit="m, deg", required=True)
+    goal: Vec6 = setting(None, "desired target pose in the camera frame" + _POSE_BOUNDS, unit="m, deg", required=True)
     fovy_deg: float = setting(
         60.0, "rendered: vertical field of view", key="fovy", unit="deg", valid=Range(0.0, MAX_FOVY_DEG)
     )
@@ -257,7 +265,7 @@ class Scenario(Section):
         "converged once ||e|| < tolerance",
         key="tolerance",
         valid=POSITIVE,
-        default_text=f"{ANALYTIC_TOLERANCE:g} analytic, {RENDERED_TOLERANCE:g} rendered",
+        default_text=f"{_sci(ANALYTIC_TOLERANCE)} analytic, {_sci(RENDERED_TOLERANCE)} rendered features",
     )
     max_linear_speed: float | None = setting(
         None, "optional bound on the camera's ||v||: scales the whole command (q̇ on arms)", unit="m/s", valid=POSITIVE
