@@ -45,6 +45,8 @@ MAX_THETAU_DEG = 360.0
 MIN_DEPTH_M = 1e-3
 MAX_FOVY_DEG = 180.0
 MAX_IMAGE_PX = 4096
+# the trajectory is preallocated (about 0.5 kB a row): 10^6 rows, 11 h at dt = 0.04 s, stay within memory
+MAX_ITERATIONS = 1_000_000
 # Default convergence thresholds on ||e|| (normalised coordinates). Analytic features are exact, so 1e-4 is
 # the paper's; rendered corners carry ~0.1 px RMS detection error, 0.1 / 208 px of focal length = 5e-4 per
 # coordinate, sqrt(8) x 5e-4 = 1.4e-3 for the eight: 2e-3 is the smallest value they reach reliably (README).
@@ -259,7 +261,7 @@ class Scenario(Section):
     camera: CameraConfig = setting(None, "start and goal", required=True)
     description: str = setting("", "one line shown by `vsredund list`")
     dt_s: float = setting(0.04, "control period", key="dt", unit="s", valid=POSITIVE)
-    max_iterations: int = setting(1500, "iteration budget", valid=POSITIVE)
+    max_iterations: int = setting(1500, "iteration budget", valid=Range(0, MAX_ITERATIONS, high_included=True))
     tolerance_given: float | None = setting(
         None,
         "converged once ||e|| < tolerance",
