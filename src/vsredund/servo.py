@@ -2,7 +2,8 @@
 
 Iteration k (:meth:`ServoLoop.step`): measure at the current state, compute the command; if ‖e‖ < tolerance
 stop without applying it (converged); otherwise apply it for dt and go on. A :class:`ServoStop` from the
-plant, a non-finite command or a diverging error stops the run safely: nothing more is sent, the plant is
+plant, a non-finite command, a runaway command (a camera or joint speed beyond the configured bounds, with
+the likely cause in the reason) or a diverging error stops the run safely: nothing more is sent, the plant is
 halted and the reason recorded. :meth:`ServoLoop.run` drives the steps, hands each :class:`Iteration` to the
 trajectory recorder (columns by name) and to the observers, and returns the :class:`Trajectory`.
 """
@@ -96,9 +97,16 @@ class ServoLoop:
     observers: list[ServoObserver] = field(default_factory=list)
     band_rho: float | None = None  # the joint-limit activation band, for the band metrics
     extra_metrics: dict[str, float] = field(default_factory=dict)  # run-level facts (e.g. taught_error_px)
+    # runaway guard: a command beyond these is physically absurd and stops the run (inf: no guard)
+    max_command_linear_speed_mps: float = np.inf
+    max_command_angular_speed_rad_s: float = np.inf
+    max_command_joint_speed_rad_s: float = np.inf  # arms: any |q̇_i|
 
     def __post_init__(self) -> None:
         self._divergence_bound = np.inf
+        # squared bounds, so that the per-iteration test is two dot products and no square root
+        self._v2_bound = self.max_command_linear_speed_mps**2
+        self._w2_bound = self.max_command_angular_speed_rad_s**2
 
     def step(self, k: int) -> Iteration | Stopped:
         """One iteration: measure, compute, then apply — or stop, recording why."""
@@ -115,10 +123,17 @@ class ServoLoop:
             self._divergence_bound = self.divergence_factor * max(step.error_norm, 1e-3)
         time_s = k * self.dt_s
 
+        twist = step.qdot if m.J_cam is None else m.J_cam @ step.qdot
+        v, w = twist[:3], twist[3:]
         if not np.all(np.isfinite(step.qdot)):
             reason = f"non-finite command at iteration {k}"
+        elif (
+            v @ v > self._v2_bound
+            or w @ w > self._w2_bound
+            or (m.J_cam is not None and float(np.abs(step.qdot).max()) > self.max_command_joint_speed_rad_s)
+        ):
+            reason = self._runaway_reason(k, twist, step, m, J)
         elif step.error_norm < self.tolerance:
-            twist = step.qdot if m.J_cam is None else m.J_cam @ step.qdot
             twists = _twists(twist, step, m.J_cam, 1.0)
             return Iteration(k, time_s, m, e, step, Outcome.CONVERGED, twists, None)
         elif step.error_norm > self._divergence_bound:
@@ -132,6 +147,46 @@ class ServoLoop:
                 twists = _twists(applied.twist_cam, step, m.J_cam, applied.scale)
                 return Iteration(k, time_s, m, e, step, Outcome.CONTINUE, twists, applied)
         return Iteration(k, time_s, m, e, step, Outcome.STOPPED, None, None, reason)
+
+    def _runaway_reason(
+        self, k: int, twist: NDArray[np.float64], step: ControlStep, m: Measurement, J: NDArray[np.float64]
+    ) -> str:
+        """Which bound the command of iteration k broke, by how much, and the likely cause (computed only on
+        the stop, so the guard itself costs two dot products per iteration)."""
+        v_mps, w_rad_s = float(np.linalg.norm(twist[:3])), float(np.linalg.norm(twist[3:]))
+        if v_mps > self.max_command_linear_speed_mps:
+            what = f"‖v‖ = {v_mps:.3g} m/s > {self.max_command_linear_speed_mps:g} m/s"
+        elif w_rad_s > self.max_command_angular_speed_rad_s:
+            what = (
+                f"‖ω‖ = {np.degrees(w_rad_s):.3g} deg/s > {np.degrees(self.max_command_angular_speed_rad_s):.4g} deg/s"
+            )
+        else:
+            i = int(np.argmax(np.abs(step.qdot)))
+            what = f"|q̇_{i + 1}| = {abs(step.qdot[i]):.3g} rad/s > {self.max_command_joint_speed_rad_s:g} rad/s"
+        return f"runaway command at iteration {k}: {what} (likely cause: {self._likely_cause(step, m, J)})"
+
+    def _likely_cause(self, step: ControlStep, m: Measurement, J: NDArray[np.float64]) -> str:
+        # L_s has 1/Z terms and s = X/Z: a depth near (or behind) the camera plane, now or at the goal, makes
+        # the features and the command explode
+        z_min_m = float(np.min(m.Z))
+        if z_min_m < _DEGENERATE_DEPTH_M:
+            return f"a degenerate depth: Z = {z_min_m:.3g} m, the target on or behind the camera plane"
+        z_star = getattr(self.task, "Z_star", None)  # the point task's goal depths (other tasks may have none)
+        if z_star is not None and float(np.min(z_star)) < _DEGENERATE_DEPTH_M:
+            return f"a degenerate goal depth: Z* = {float(np.min(z_star)):.3g} m, the goal pose almost on the camera"
+        gain_dt = step.gain * self.dt_s
+        if gain_dt >= 1.0:  # the discrete loop e_k+1 ≈ (1 − λ·dt) e_k overshoots once λ·dt ≥ 1
+            return (
+                f"gain too high: lambda = {step.gain:.3g} 1/s with dt = {self.dt_s:g} s gives lambda·dt = "
+                f"{gain_dt:.3g} >= 1 (lower [controller] gain or dt)"
+            )
+        sigma = np.linalg.svd(J, compute_uv=False)
+        sigma_min = float(sigma[min(J.shape) - 1])
+        return (
+            f"a near-singular task Jacobian (smallest singular value {sigma_min:.3g}, largest {float(sigma[0]):.3g}): "
+            "typically the target seen from behind or edge-on, or an interaction-matrix depth choice "
+            "([controller] depth) that is singular at this pose; check [camera] start / goal, the target pose and dt"
+        )
 
     def run(self) -> Trajectory:
         info = self.plant.info()
@@ -187,6 +242,9 @@ class ServoLoop:
         for observer in self.observers:
             observer.on_finish(traj)
         return traj
+
+
+_DEGENERATE_DEPTH_M = 0.01  # a point closer than 1 cm to the camera plane: no bundled scenario comes near
 
 
 def _twists(

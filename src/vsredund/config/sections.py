@@ -177,6 +177,12 @@ class JointLimitsConfig(Section):
 
 
 _ARM_ONLY = "only applies to arm plants (panda, ur5)"
+# Sane ranges, refused at load time: below 0.1 ms a period integrates nothing a camera could see (dt = 1e-9
+# "runs" 1500 iterations without moving), above 1 s the loop is no longer a servo; 10^6 iterations is 11 h
+# of servoing at 25 Hz, and beyond it a typo (10^7) would run for hours.
+DT_RANGE_S = Range(1e-4, 1.0, low_included=True, high_included=True)
+MAX_ITERATIONS_RANGE = Range(0, 1_000_000, high_included=True)
+_JOINT_SPEED_DEFAULT = 30.0  # rad/s: compared with, to refuse the key on the free camera
 
 
 @dataclass(frozen=True)
@@ -189,14 +195,28 @@ class Scenario(Section):
     plant: PlantKind = setting(None, "what is servoed", required=True)
     camera: CameraConfig = setting(None, "start and goal", required=True)
     description: str = setting("", "one line shown by `vsredund list`")
-    dt_s: float = setting(0.04, "control period", key="dt", unit="s", valid=POSITIVE)
-    max_iterations: int = setting(1500, "iteration budget", valid=POSITIVE)
+    dt_s: float = setting(0.04, "control period", key="dt", unit="s", valid=DT_RANGE_S)
+    max_iterations: int = setting(1500, "iteration budget", valid=MAX_ITERATIONS_RANGE)
     tolerance: float = setting(1e-4, "converged once ||e|| < tolerance", valid=POSITIVE)
     max_linear_speed: float | None = setting(
         None, "optional saturation of ||v||, scales the whole twist", unit="m/s", valid=POSITIVE
     )
     max_angular_speed: float | None = setting(
         None, "optional saturation of ||w||, scales the whole twist", unit="deg/s", valid=POSITIVE
+    )
+    # Runaway guard: a command beyond these stops the run with the likely cause. The bundled scenarios command
+    # at most 0.56 m/s, 50.5 deg/s and 2.45 rad/s on a joint: the defaults leave a margin of 12x or more.
+    max_command_linear_speed: float = setting(
+        10.0, "runaway guard: a commanded ||v|| above this stops the run", unit="m/s", valid=POSITIVE
+    )
+    max_command_angular_speed: float = setting(
+        720.0, "runaway guard: a commanded ||w|| above this stops the run", unit="deg/s", valid=POSITIVE
+    )
+    max_command_joint_speed: float = setting(
+        _JOINT_SPEED_DEFAULT,
+        "arms, runaway guard: a commanded |qdot_i| above this stops the run",
+        unit="rad/s",
+        valid=POSITIVE,
     )
     target: TargetConfig = field(default_factory=TargetConfig)
     controller: ControllerConfig = field(default_factory=ControllerConfig)
@@ -214,6 +234,8 @@ class Scenario(Section):
             ):
                 if section != default:
                     raise ConfigError(f"[{table}] {_ARM_ONLY}")
+            if self.max_command_joint_speed != _JOINT_SPEED_DEFAULT:
+                raise ConfigError(f"max_command_joint_speed {_ARM_ONLY}")
             for where, value in (
                 ("[secondary] joint_velocity", self.secondary.joint_velocity),
                 ("[target] pose", self.target.pose),
@@ -243,6 +265,10 @@ class Scenario(Section):
     @property
     def max_angular_speed_rad(self) -> float | None:
         return None if self.max_angular_speed is None else math.radians(self.max_angular_speed)
+
+    @property
+    def max_command_angular_speed_rad(self) -> float:
+        return math.radians(self.max_command_angular_speed)
 
     @property
     def label(self) -> str:
