@@ -48,7 +48,7 @@ def _write(tmp_path: Path, text: str) -> Path:
     ("old", "new", "words"),
     [
         ("e1 = 0.3", "e1 = 0.05", ["[controller]", "e0 must be < e1"]),
-        ("dt = 0.04", "dt = -0.04", ["dt", "must be > 0"]),
+        ("dt = 0.04", "dt = -0.04", ["dt", "must satisfy 0.0001 <= dt <= 1"]),
         ("gain = 0.5", "gain = 0", ["gain", "must be > 0"]),
         ("gain = 0.5", 'gain = "fast"', ["gain", "finite number"]),
         ('depth = "current"', 'depth = "exact"', ["[controller] depth", "'current'"]),

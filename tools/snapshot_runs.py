@@ -7,11 +7,18 @@ Used for behaviour-preserving refactors: snapshot before, snapshot after, compar
 
 `run` calls the `vsredund` CLI of the current interpreter (``python -m vsredund.cli``), so a checkout put on
 PYTHONPATH is what runs. `compare` prints one line per scenario and exits 1 on any difference.
+
+metrics.json's ``"provenance"`` key (scenario file and hash, resolved config, library versions: it names the
+checkout's path and the versions, so it differs between checkouts by design) is the one part not compared:
+the rest of the AFTER file must be byte for byte what BEFORE has. It is checked by removing the key and
+writing the JSON back exactly as vsredund does (indent 2, sorted keys, a final newline): the bytes of a
+file without the key are unchanged by that, so any other difference, even a float's last digit, shows.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import subprocess
 import sys
 import tomllib
@@ -41,12 +48,27 @@ def run(out: Path, names: list[str], only_deterministic: bool, scenarios: Path) 
     return 0
 
 
+IGNORED_METRICS_KEY = "provenance"
+
+
+def _comparable(path: Path) -> bytes:
+    """The file's bytes; for metrics.json, without the provenance key (see the module docstring)."""
+    data = path.read_bytes()
+    if path.name != "metrics.json":
+        return data
+    metrics = json.loads(data)
+    if IGNORED_METRICS_KEY not in metrics:
+        return data
+    del metrics[IGNORED_METRICS_KEY]
+    return (json.dumps(metrics, indent=2, sort_keys=True) + "\n").encode("utf-8")
+
+
 def compare(before: Path, after: Path) -> int:
     bad = 0
     for folder in sorted(p for p in before.iterdir() if p.is_dir()):
         for name in ("trajectory.csv", "metrics.json"):
             a, b = folder / name, after / folder.name / name
-            same = b.is_file() and a.read_bytes() == b.read_bytes()
+            same = b.is_file() and _comparable(a) == _comparable(b)
             bad += not same
             print(f"{folder.name}/{name}: {'identical' if same else 'DIFFERENT'}")
     print(f"{bad} file(s) differ")

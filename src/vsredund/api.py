@@ -17,7 +17,8 @@ projector). Pass instances to :func:`run`, or name a factory in the scenario fil
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import shutil
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from enum import StrEnum
 from pathlib import Path
@@ -27,7 +28,8 @@ from vsredund.build import build_loop
 from vsredund.config import Scenario, load_scenario, resolve_scenario
 from vsredund.control.secondary import SecondaryTask
 from vsredund.metrics import compute_metrics
-from vsredund.servo import Controller, ServoObserver
+from vsredund.provenance import provenance
+from vsredund.servo import Controller, ServoLoop, ServoObserver
 from vsredund.trajectory import Trajectory
 from vsredund.vision.tasks import FeatureTask
 
@@ -38,6 +40,7 @@ class Status(StrEnum):
     CONVERGED = "converged"
     NOT_CONVERGED = "not converged"  # the iteration budget ran out
     STOPPED = "stopped"  # a safe stop; Result.stop_reason says why
+    INTERRUPTED = "interrupted"  # stopped on request (SIGINT / SIGTERM), the rows done until then kept
 
 
 @dataclass(frozen=True)
@@ -45,11 +48,16 @@ class Result:
     scenario: Scenario
     trajectory: Trajectory
     metrics: dict[str, Any] = field(repr=False)
+    # metrics.json's "provenance" key: scenario source and hash, resolved config, versions (not a metric)
+    provenance: dict[str, Any] = field(repr=False, default_factory=dict)
+    streamed_to: Path | None = None  # the trajectory.csv a streamed run (run(..., out=DIR)) wrote
 
     @property
     def status(self) -> Status:
         if self.trajectory.converged:
             return Status.CONVERGED
+        if self.trajectory.interrupted:
+            return Status.INTERRUPTED
         return Status.STOPPED if self.trajectory.stop_reason is not None else Status.NOT_CONVERGED
 
     @property
@@ -57,10 +65,19 @@ class Result:
         return self.trajectory.stop_reason
 
     def write(self, out_dir: Path | str) -> list[Path]:
-        """metrics.json and trajectory.csv in `out_dir` (created)."""
-        from vsredund.record.files import write_run
+        """metrics.json (with the provenance) and trajectory.csv in `out_dir` (created); a streamed run's
+        trajectory.csv is already on disk and is copied only if `out_dir` is another folder."""
+        from vsredund.record.files import write_metrics, write_run
 
-        return write_run(Path(out_dir), self.trajectory, self.metrics)
+        out_dir = Path(out_dir)
+        metrics = {**self.metrics, "provenance": self.provenance} if self.provenance else self.metrics
+        if self.streamed_to is None:
+            return write_run(out_dir, self.trajectory, metrics)
+        out_dir.mkdir(parents=True, exist_ok=True)
+        csv_path = out_dir / self.streamed_to.name
+        if csv_path.resolve() != self.streamed_to.resolve():
+            shutil.copyfile(self.streamed_to, csv_path)
+        return [csv_path, write_metrics(out_dir, metrics)]
 
 
 def load(scenario: str | Path) -> Scenario:
@@ -75,11 +92,22 @@ def run(
     secondary_tasks: Sequence[SecondaryTask] = (),
     feature_task: FeatureTask | None = None,
     controller: Controller | None = None,
+    out: Path | str | None = None,
+    on_loop: Callable[[ServoLoop], None] | None = None,
 ) -> Result:
     """Run one scenario to its end; extra secondary tasks are summed with the scenario's (P·Σg), a feature
-    task or a controller replaces the built-in one."""
+    task or a controller replaces the built-in one. With `out`, the rows are streamed to out/trajectory.csv
+    as they are produced (memory flat in the number of iterations; ``result.trajectory.data`` then holds
+    only the last row) and :meth:`Result.write` adds metrics.json. `on_loop` gets the built loop before the
+    run (e.g. to call :meth:`ServoLoop.request_stop` from a signal handler)."""
     sc = scenario if isinstance(scenario, Scenario) else load(scenario)
     loop = build_loop(sc)
+    sink = None
+    if out is not None:
+        from vsredund.record.files import TrajectoryCsvStream
+
+        Path(out).mkdir(parents=True, exist_ok=True)
+        sink = loop.row_sink = TrajectoryCsvStream(Path(out) / "trajectory.csv")
     if secondary_tasks:
         loop.controller.tasks = [*loop.controller.tasks, *secondary_tasks]
     if feature_task is not None:
@@ -87,5 +115,9 @@ def run(
     if controller is not None:
         loop.controller = controller
     loop.observers.extend(observers)
+    if on_loop is not None:
+        on_loop(loop)
     trajectory = loop.run()
-    return Result(sc, trajectory, compute_metrics(trajectory))
+    if sink is not None:
+        sink.close()
+    return Result(sc, trajectory, compute_metrics(trajectory), provenance(sc), None if sink is None else sink.path)

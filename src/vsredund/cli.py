@@ -8,12 +8,14 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import pkgutil
+import signal
 import sys
 from collections.abc import Sequence
 
 import vsredund.commands
-from vsredund.cli_util import EXIT_USAGE
+from vsredund.cli_util import EXIT_OK, EXIT_USAGE, exit_interrupted
 from vsredund.errors import VsredundError
 
 
@@ -38,6 +40,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     except VsredundError as exc:
         print(f"vsredund: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
+    except BrokenPipeError:
+        # the reader went away (`vsredund list | head -1`): end quietly; stdout goes to /dev/null so that
+        # the interpreter's final flush does not raise again
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return EXIT_OK
+    except KeyboardInterrupt:  # Ctrl-C outside a run's own clean stop (figure, compare, check)
+        print("vsredund: interrupted", file=sys.stderr)
+        return exit_interrupted(signal.SIGINT)
 
 
 if __name__ == "__main__":

@@ -21,8 +21,9 @@ from numpy.typing import NDArray
 from vsredund.control.controller import ControlStep
 from vsredund.control.secondary import SecondaryTask
 from vsredund.errors import ServoStop
+from vsredund.metrics import RowSummary
 from vsredund.plant import Applied, Measurement, Plant, PlantInfo
-from vsredund.trajectory import Trajectory, TrajectoryRecorder
+from vsredund.trajectory import RowSink, Trajectory, TrajectoryRecorder, column_names
 from vsredund.vision.tasks import FeatureTask
 
 __all__ = ["Controller", "Iteration", "Outcome", "ServoLoop", "ServoObserver", "Stopped"]
@@ -102,8 +103,12 @@ class ServoLoop:
     max_command_angular_speed_rad_s: float = np.inf
     max_command_joint_speed_rad_s: float = np.inf  # arms: any |q̇_i|
 
+    # streamed run: the rows go to this sink as they are produced instead of staying in memory
+    row_sink: RowSink | None = None
+
     def __post_init__(self) -> None:
         self._divergence_bound = np.inf
+        self._stop_request: str | None = None
         # squared bounds, so that the per-iteration test is two dot products and no square root
         self._v2_bound = self.max_command_linear_speed_mps**2
         self._w2_bound = self.max_command_angular_speed_rad_s**2
@@ -188,16 +193,30 @@ class ServoLoop:
             "([controller] depth) that is singular at this pose; check [camera] start / goal, the target pose and dt"
         )
 
+    def request_stop(self, why: str) -> None:
+        """Ask the run to stop cleanly before its next iteration (safe from a signal handler: it only sets a
+        flag, so an iteration is never cut in half)."""
+        self._stop_request = why
+
     def run(self) -> Trajectory:
         info = self.plant.info()
         n_features = self.task.s_star.shape[0]
-        rec = TrajectoryRecorder(n_features, info.joints, self.max_iterations)
+        sink = self.row_sink
+        summary = None
+        if sink is not None:  # the rows will not stay in memory: the metrics' reductions follow the chunks
+            n_joints = None if info.joints is None else len(info.joints.names)
+            summary = RowSummary(column_names(n_features, n_joints), info.joints, self.band_rho)
+        rec = TrajectoryRecorder(n_features, info.joints, sink=sink, summary=summary)
         for observer in self.observers:
             observer.on_start(info, rec.columns)
         stop_reason: str | None = None
-        converged = False
+        converged = interrupted = False
         fallback_count, fallback_first = 0, -1
         for k in range(self.max_iterations):
+            if self._stop_request is not None:
+                interrupted = True
+                stop_reason = f"interrupted by {self._stop_request} before iteration {k}"
+                break
             it = self.step(k)
             if isinstance(it, Stopped):
                 stop_reason = it.stop_reason
@@ -224,11 +243,14 @@ class ServoLoop:
             )
         report = self.plant.report()
         events.extend(report.events)
-        if stop_reason is not None:
+        if interrupted:
+            events.append(f"interrupted: {stop_reason} ({rec.rows} iterations recorded)")
+        elif stop_reason is not None:
             events.append(f"stopped: {stop_reason}")
+        data = rec.finish()
         traj = Trajectory(
             columns=rec.columns,
-            data=rec.finish(),
+            data=data,
             dt_s=self.dt_s,
             s_star=self.task.s_star,
             has_secondary=bool(self.controller.tasks),
@@ -238,6 +260,9 @@ class ServoLoop:
             joints=info.joints,
             band_rho=self.band_rho,
             extra_metrics={**self.extra_metrics, **report.metrics},
+            interrupted=interrupted,
+            summary=summary,
+            streamed_rows=None if sink is None else rec.rows,
         )
         for observer in self.observers:
             observer.on_finish(traj)

@@ -1,15 +1,17 @@
 """A servo run as a table: one row per iteration, named columns, plus the run's outcome.
 
-Rows are written into a preallocated array (no per-iteration allocation or I/O) by
-:class:`TrajectoryRecorder`, which maps an iteration record's fields to columns by name; ``Trajectory`` is
-what metrics, files, plots and Rerun read.
+:class:`TrajectoryRecorder` writes rows into a preallocated chunk (no per-iteration allocation or I/O) and
+maps an iteration record's fields to columns by name. A full chunk is either kept (the rows stay in memory,
+for the Python API) or handed to a :class:`RowSink` (e.g. trajectory.csv on disk) and to a
+:class:`vsredund.metrics.RowSummary`, then reused: memory stays flat in the number of iterations.
+``Trajectory`` is what metrics, files, plots and Rerun read.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -17,9 +19,12 @@ from numpy.typing import NDArray
 from vsredund.plant import JointInfo
 
 if TYPE_CHECKING:
+    from vsredund.metrics import RowSummary
     from vsredund.servo import Iteration
 
-__all__ = ["TWIST", "Trajectory", "TrajectoryRecorder", "column_names"]
+__all__ = ["CHUNK_ROWS", "TWIST", "RowSink", "Trajectory", "TrajectoryRecorder", "column_names"]
+
+CHUNK_ROWS = 1024  # rows per chunk: ~0.5 MB for an arm's 60-odd columns, one write per 40 s of servoing
 
 TWIST = ("vx", "vy", "vz", "wx", "wy", "wz")
 
@@ -53,9 +58,14 @@ class Trajectory:
     joints: JointInfo | None = None  # names and limits of an arm's joints; None for the free camera
     band_rho: float | None = None  # joint-limit activation band (fraction of the range) when a task uses one
     extra_metrics: Mapping[str, float | int] = field(default_factory=dict)  # plant / build facts for metrics.json
+    interrupted: bool = False  # stopped on request (SIGINT / SIGTERM): the rows are those done until then
+    # A run streamed to a RowSink: `data` holds only the last row, `summary` the reductions the metrics need
+    # and `streamed_rows` the number of rows written. None: every row is in `data`.
+    summary: RowSummary | None = None
+    streamed_rows: int | None = None
 
     def __len__(self) -> int:
-        return int(self.data.shape[0])
+        return int(self.data.shape[0]) if self.streamed_rows is None else self.streamed_rows
 
     def column(self, name: str) -> NDArray[np.float64]:
         return self.data[:, self.columns.index(name)]
@@ -86,14 +96,35 @@ class Trajectory:
         return self.data[:, i : i + 6]
 
 
-class TrajectoryRecorder:
-    """Preallocated row store: :meth:`record` writes one iteration's row, each field to its named column."""
+class RowSink(Protocol):
+    """Where a streamed run's rows go, chunk by chunk, as they are produced (trajectory.csv on disk)."""
 
-    def __init__(self, n_features: int, joints: JointInfo | None, capacity: int) -> None:
+    def start(self, columns: list[str]) -> None: ...
+
+    def write(self, rows: NDArray[np.float64]) -> None: ...
+
+
+class TrajectoryRecorder:
+    """Chunked row store: :meth:`record` writes one iteration's row, each field to its named column. Without
+    a sink every chunk is kept; with one, a full chunk goes to the sink and the summary and is reused."""
+
+    def __init__(
+        self,
+        n_features: int,
+        joints: JointInfo | None,
+        *,
+        sink: RowSink | None = None,
+        summary: RowSummary | None = None,
+        chunk_rows: int = CHUNK_ROWS,
+    ) -> None:
         self.columns = column_names(n_features, None if joints is None else len(joints.names))
         index = {name: i for i, name in enumerate(self.columns)}
-        self._data = np.zeros((capacity, len(self.columns)))
-        self._count = 0
+        self._sink, self._summary = sink, summary
+        self._chunk = np.zeros((chunk_rows, len(self.columns)))
+        self._kept: list[NDArray[np.float64]] = []
+        self._count = 0  # rows in the current chunk
+        self._flushed = 0  # rows handed to the sink
+        self._last: NDArray[np.float64] | None = None  # the last row handed to the sink
         self._n_features = n_features
         self._has_joints = joints is not None
         self._n_joints = 0 if joints is None else len(joints.names)
@@ -103,10 +134,37 @@ class TrajectoryRecorder:
         self._c_e, self._c_s = index["e0"], index["s0"]
         self._c_q = index.get("q_1", 0)
         self._c_qdot = index.get("qdot_1", 0)
+        if sink is not None:
+            sink.start(self.columns)
+
+    @property
+    def streamed(self) -> bool:
+        return self._sink is not None
+
+    @property
+    def rows(self) -> int:
+        """Rows recorded so far."""
+        return self._flushed + sum(c.shape[0] for c in self._kept) + self._count
+
+    def _flush(self) -> None:
+        """Hand the current chunk on (sink and summary) or keep it, and start an empty one."""
+        rows = self._chunk[: self._count]
+        if self._sink is None:
+            self._kept.append(rows.copy())
+        else:
+            self._sink.write(rows)
+            if self._summary is not None:
+                self._summary.update(rows)
+            self._flushed += self._count
+            if self._count:
+                self._last = rows[-1].copy()
+        self._count = 0
 
     def record(self, it: Iteration) -> NDArray[np.float64]:
         """Write iteration `it` into the next row and return that row (a view)."""
-        row = self._data[self._count]
+        if self._count == self._chunk.shape[0]:
+            self._flush()
+        row = self._chunk[self._count]
         self._count += 1
         step = it.step
         # saturation_scale: 1 when converged (nothing applied, nothing saturated), the plant's factor when
@@ -140,7 +198,11 @@ class TrajectoryRecorder:
         return row
 
     def finish(self) -> NDArray[np.float64]:
-        return self._data[: self._count].copy()
+        """Every row (kept), or only the last one (streamed: the rest is in the sink)."""
+        self._flush()
+        if self._sink is None:
+            return np.concatenate(self._kept) if len(self._kept) > 1 else self._kept[0]
+        return np.zeros((0, len(self.columns))) if self._last is None else self._last[None, :]
 
 
 _SCALARS = (

@@ -35,7 +35,7 @@ def _suggested(out: str) -> list[str]:
     ids=["gain", "e1"],
 )
 def test_changed_controller_parameter_fails_on_that_metric(tmp_path, capsys, old, new, moved, unmoved):
-    path = copy_scenario(tmp_path, (old, new))  # keeps name = "paper-case2b": checked against its golden file
+    path = copy_scenario(tmp_path, (old, new))  # stem paper-case2b: checked against its golden file
     assert main(["check", str(path), "--report", str(tmp_path / "rep")]) == 1
     out = capsys.readouterr().out
     assert f"REGRESSION {BASE}: {moved}: expected" in out
@@ -150,9 +150,9 @@ def test_bad_input_exits_2_before_running(tmp_path, capsys):
     assert main(["check", "no-such-scenario"]) == 2
     assert "unknown scenario 'no-such-scenario'" in capsys.readouterr().err
     assert main(["check", str(tmp_path / "missing.toml")]) == 2
-    # two different files with the same name would share one golden file
+    # two different files with the same stem would share one golden file
     assert main(["check", BASE, str(copy_scenario(tmp_path, ("gain = 0.5 ", "gain = 0.6 ")))]) == 2
-    assert "two scenarios are named" in capsys.readouterr().err
+    assert "two scenario files are called 'paper-case2b'" in capsys.readouterr().err
     gdir = tmp_path / "golden"
     gdir.mkdir()
     (gdir / f"{BASE}.json").write_text('{"metrics": {"iterations": {"value": 412, "tol": 2}}}', encoding="utf-8")

@@ -15,7 +15,7 @@ from vsredund.cli import main
 def test_junit_xml_has_one_testcase_per_scenario_and_one_failure_per_regressed_metric(tmp_path):
     gdir = golden_copy(tmp_path, BASE, "paper-case1c")
     changed = copy_scenario(tmp_path, ("gain = 0.5 ", "gain = 0.6 "))
-    unknown = copy_scenario(tmp_path, ('name = "paper-case2b"', 'name = "tmp-new"'), stem="new")
+    unknown = copy_scenario(tmp_path, ('name = "paper-case2b"', 'name = "tmp-new"'), stem="tmp-new")
     rep = tmp_path / "rep"
     assert main(["check", "paper-case1c", str(changed), str(unknown), "--golden", str(gdir), "--report", str(rep)]) == 1
 

@@ -80,7 +80,10 @@ def test_a_metric_that_stopped_being_a_number_gets_the_default_spec():
 
 def test_update_writes_a_golden_file_that_then_passes(tmp_path, capsys):
     path = copy_scenario(
-        tmp_path, ('name = "paper-case2b"', 'name = "tmp-check"'), ("max_iterations = 1500", "max_iterations = 300")
+        tmp_path,
+        ('name = "paper-case2b"', 'name = "tmp-check"'),
+        ("max_iterations = 1500", "max_iterations = 300"),
+        stem="tmp-check",
     )
     gdir = tmp_path / "golden"
     assert main(["check", str(path), "--golden", str(gdir)]) == 1  # no expectation yet

@@ -42,24 +42,25 @@ def select_targets(names: Iterable[str], *, quick: bool = False, golden: Path | 
     seen: dict[str, Path] = {}
     for path in paths:
         scenario = load_scenario(path)
-        if scenario.name in seen:
-            if seen[scenario.name].resolve() == path.resolve():
+        name = scenario.run_name  # the file stem: an edited copy of a bundled file is its own run
+        if name in seen:
+            if seen[name].resolve() == path.resolve():
                 continue
             raise GoldenError(
-                f"two scenarios are named {scenario.name!r} ({seen[scenario.name]} and {path}); "
-                "golden files are keyed by name, so check them separately"
+                f"two scenario files are called {name!r} ({seen[name]} and {path}); "
+                "golden files are keyed by file stem, so check them separately"
             )
-        seen[scenario.name] = path
-        gpath = gdir / f"{scenario.name}.json"
+        seen[name] = path
+        gpath = gdir / f"{name}.json"
         targets.append(
             Target(
-                scenario.name,
+                name,
                 path,
                 scenario.plant.value,
                 scenario_kind(scenario),
                 scenario.tolerance,
                 gpath,
-                load_golden(gpath, scenario.name),
+                load_golden(gpath, name),
                 scenario,
                 bundled_names.get(path.resolve()),
             )

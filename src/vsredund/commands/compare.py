@@ -58,8 +58,8 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     runs, results = [], []
     for scenario in scenarios:
         traj = build_loop(scenario).run()
-        runs.append((scenario.name, traj))
-        results.append((scenario.name, compute_metrics(traj)))
+        runs.append((scenario.run_name, traj))
+        results.append((scenario.run_name, compute_metrics(traj)))
     print(comparison_table(results))
     if args.plot is not None:
         from vsredund.record.joint_plots import plot_joint_limits

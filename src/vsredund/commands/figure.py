@@ -1,6 +1,7 @@
 """`vsredund figure NAME… --out FILE.png`: run each scenario and put the runs side by side, one column each
-(paper Fig. 2/3 layout, :func:`vsredund.record.plots.plot_run`). Exits 0 once the figure is written, even
-when a run did not converge (its column shows how), 2 on bad input."""
+(paper Fig. 2/3 layout, :func:`vsredund.record.plots.plot_run`). The figure is written in every case (a
+run that did not converge shows how in its column); the exit code is that of `run` and `compare`: 0 every
+run converged, 1 some run did not converge or stopped, 2 bad input."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ import sys
 import time
 from pathlib import Path
 
-from vsredund.cli_util import EXIT_OK, EXIT_USAGE
+from vsredund.cli_util import EXIT_FAILED, EXIT_OK, EXIT_USAGE
 
 ORDER = 20
 
@@ -33,20 +34,24 @@ def _cmd_figure(args: argparse.Namespace) -> int:
             if traj.converged
             else (f"stopped ({traj.stop_reason})" if traj.stop_reason else "not converged")
         )
-        print(f"{scenario.name}: {status} after {len(traj)} iterations in {(time.perf_counter() - t0) * 1e3:.0f} ms")
-        runs.append((scenario.name, traj))
+        elapsed_ms = (time.perf_counter() - t0) * 1e3
+        print(f"{scenario.run_name}: {status} after {len(traj)} iterations in {elapsed_ms:.0f} ms")
+        runs.append((scenario.run_name, traj))
 
     from vsredund.record.plots import plot_run
 
     print(f"wrote {plot_run(runs, out)}")
-    return EXIT_OK
+    return EXIT_OK if all(traj.converged for _, traj in runs) else EXIT_FAILED
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "figure",
         help="run scenarios and plot them side by side",
-        description="Run each scenario and write one figure with a column per run (paper Fig. 2/3 layout).",
+        description=(
+            "Run each scenario and write one figure with a column per run (paper Fig. 2/3 layout). Exit 0 if "
+            "every run converged, 1 otherwise (the figure is written either way), 2 on bad input."
+        ),
     )
     p.add_argument("scenarios", nargs="+", metavar="NAME", help="bundled scenario names or .toml paths")
     p.add_argument("--out", type=Path, required=True, metavar="FILE.png", help="the figure to write")

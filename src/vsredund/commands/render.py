@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 from vsredund.cli_util import EXIT_OK, EXIT_USAGE
@@ -18,7 +19,8 @@ def _cmd_render(args: argparse.Namespace) -> int:
 
     scenario = load_scenario(resolve_scenario(args.scenario))
     if not scenario.plant.is_arm:
-        print(f"vsredund: error: {scenario.name} is a free-camera scenario: there is no scene to render")
+        name = scenario.run_name
+        print(f"vsredund: error: {name} is a free-camera scenario: there is no scene to render", file=sys.stderr)
         return EXIT_USAGE
     from vsredund.sim.mujoco import render_views
 
@@ -41,7 +43,11 @@ def _cmd_render(args: argparse.Namespace) -> int:
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("render", help="render the wrist camera and an outside view at the start configuration")
+    p = sub.add_parser(
+        "render",
+        help="render the wrist camera and an outside view at the start configuration",
+        description="Render the wrist camera image and an outside view of an arm scenario at its start configuration.",
+    )
     p.add_argument("scenario", help="an arm scenario name or a path to a .toml file")
     p.add_argument("--out", type=Path, required=True, help="folder for the PNG files")
     p.add_argument("--pretty", action="store_true", help="shadows and multisampling (slow on a software rasteriser)")

@@ -4,11 +4,16 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from vsredund.cli_util import EXIT_FAILED, EXIT_OK, EXIT_USAGE
+from vsredund.cli_util import EXIT_FAILED, EXIT_OK, EXIT_USAGE, exit_interrupted, stop_on_signals
+
+if TYPE_CHECKING:
+    from vsredund.servo import ServoLoop, ServoObserver
 
 ORDER = 0
 
@@ -38,17 +43,28 @@ def _cmd_run(args: argparse.Namespace) -> int:
         print("vsredund: error: --plot needs --out DIR", file=sys.stderr)
         return EXIT_USAGE
     scenario = load(args.scenario)
-    observers = []
+    if args.out is not None:  # before any work: a bad --out must not cost a whole run
+        from vsredund.record.files import check_out_dir
+
+        problem = check_out_dir(args.out)
+        if problem is not None:
+            print(f"vsredund: error: --out {args.out}: {problem}", file=sys.stderr)
+            return EXIT_USAGE
+    from vsredund.record.progress import ProgressLine
+
+    observers: list[ServoObserver] = list(ProgressLine.if_terminal(scenario.max_iterations))
     if args.rerun is not None or args.spawn or args.connect is not None:
         from vsredund.record.rerun_log import RerunObserver
 
         observers.append(RerunObserver.for_run(scenario, rrd_path=args.rerun, spawn=args.spawn, connect=args.connect))
+    stopper = _Stopper()
     t0 = time.perf_counter()
-    result = run(scenario, observers=observers)
+    with stop_on_signals(stopper.request_stop) as signals:
+        result = run(scenario, observers=observers, out=args.out, on_loop=stopper.attach)
     elapsed = time.perf_counter() - t0
     traj, metrics, status = result.trajectory, result.metrics, result.status.value
     print(
-        f"{scenario.name}: {status} after {metrics['iterations']} iterations "
+        f"{scenario.run_name}: {status} after {metrics['iterations']} iterations "
         f"(final ||e|| = {_fmt(metrics['final_error_norm'])}, "
         f"secondary active {metrics['secondary_active_iterations']} it., "
         f"share {metrics['secondary_share']:.3f}) in {elapsed * 1e3:.1f} ms"
@@ -58,14 +74,38 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if args.out is not None:
         written = result.write(args.out)
         if args.plot:
+            from vsredund.record.files import read_trajectory_csv
             from vsredund.record.plots import plot_run
 
-            written.append(plot_run([(scenario.name, traj)], args.out / "figure.png"))
+            # the run was streamed: the figure reads its rows back from the file
+            columns, data = read_trajectory_csv(written[0])
+            whole = dataclasses.replace(traj, columns=columns, data=data, streamed_rows=None, summary=None)
+            written.append(plot_run([(scenario.run_name, whole)], args.out / "figure.png"))
         for path in written:
             print(f"  wrote {path}")
     if args.rerun is not None:
         print(f"  wrote {args.rerun} (open it with: vsredund replay {args.rerun})")
+    if signals:
+        return exit_interrupted(signals[0])
     return EXIT_OK if result.status is Status.CONVERGED else EXIT_FAILED
+
+
+class _Stopper:
+    """Passes a stop request from a signal handler to the loop, also when it arrives before the loop exists."""
+
+    def __init__(self) -> None:
+        self.loop: ServoLoop | None = None
+        self.pending: str | None = None
+
+    def attach(self, loop: ServoLoop) -> None:
+        self.loop = loop
+        if self.pending is not None:
+            loop.request_stop(self.pending)
+
+    def request_stop(self, why: str) -> None:
+        self.pending = why
+        if self.loop is not None:
+            self.loop.request_stop(why)
 
 
 def _fmt(value: float | None) -> str:
@@ -73,12 +113,24 @@ def _fmt(value: float | None) -> str:
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("list", help="list the bundled scenarios")
+    p = sub.add_parser(
+        "list",
+        help="list the bundled scenarios",
+        description="List the bundled scenarios: name, plant and a one-line description.",
+    )
     p.set_defaults(func=_cmd_list)
 
-    p = sub.add_parser("run", help="run one scenario", description="Run one scenario and print a summary.")
+    p = sub.add_parser(
+        "run",
+        help="run one scenario",
+        description=(
+            "Run one scenario and print a summary. Exit 0 converged, 1 not converged or stopped safely, 2 bad "
+            "input (checked before the run, --out included), 130 / 143 interrupted by SIGINT / SIGTERM (the "
+            "iterations done are written). A progress line is shown on stderr when it is a terminal."
+        ),
+    )
     p.add_argument("scenario", help="a bundled scenario name or a path to a .toml file")
-    p.add_argument("--out", type=Path, default=None, help="write metrics.json and trajectory.csv here")
+    p.add_argument("--out", type=Path, default=None, help="write metrics.json and trajectory.csv (rows streamed) here")
     p.add_argument("--plot", action="store_true", help="also write figure.png (paper Fig. 2/3 layout) in --out")
     viewer = p.add_mutually_exclusive_group()
     viewer.add_argument("--rerun", type=Path, default=None, metavar="FILE.rrd", help="record to a Rerun file")

@@ -3,6 +3,7 @@ refuses unknown tables and tables that do not apply to the plant, and adds the f
 
 from __future__ import annotations
 
+import difflib
 import os
 import tomllib
 from pathlib import Path
@@ -86,5 +87,9 @@ def resolve_scenario(name_or_path: str) -> Path:
         return candidate
     known = scenario_paths()
     if name_or_path not in known:
-        raise ScenarioError(f"unknown scenario {name_or_path!r}; `vsredund list` shows the {len(known)} bundled ones")
+        close = difflib.get_close_matches(name_or_path, list(known), n=3)
+        hint = f" (did you mean {' or '.join(repr(c) for c in close)}?)" if close else ""
+        raise ScenarioError(
+            f"unknown scenario {name_or_path!r}{hint}; `vsredund list` shows the {len(known)} bundled ones"
+        )
     return known[name_or_path]

@@ -271,6 +271,12 @@ class Scenario(Section):
         return math.radians(self.max_command_angular_speed)
 
     @property
+    def run_name(self) -> str:
+        """What outputs and golden files call this run: the file's stem when read from a file (an edited copy
+        is its own run, whatever its `name` key says), its name when built in code."""
+        return self.path.stem if self.path is not None else self.name
+
+    @property
     def label(self) -> str:
         """How messages name this scenario: its file, or its name when built in code."""
         return str(self.path) if self.path is not None else f"scenario {self.name!r}"

@@ -5,8 +5,9 @@ from __future__ import annotations
 
 import json
 import os
+import tempfile
 from pathlib import Path
-from typing import Any
+from typing import Any, TextIO
 
 import numpy as np
 
@@ -19,21 +20,70 @@ def _atomic_write(path: Path, text: str) -> None:
     os.replace(tmp, path)
 
 
+def _csv_lines(rows: np.ndarray) -> str:
+    """Rows as CSV lines: integers for `iteration`, full float64 precision (repr) elsewhere."""
+    return "".join(",".join([str(int(row[0])), *(repr(float(x)) for x in row[1:])]) + "\n" for row in rows)
+
+
 def trajectory_csv(traj: Trajectory) -> str:
     """One row per iteration; integers for `iteration`, full float64 precision (repr) elsewhere."""
-    lines = [",".join(traj.columns)]
-    for row in traj.data:
-        lines.append(",".join([str(int(row[0])), *(repr(float(x)) for x in row[1:])]))
-    return "\n".join(lines) + "\n"
+    return ",".join(traj.columns) + "\n" + _csv_lines(traj.data)
+
+
+class TrajectoryCsvStream:
+    """A :class:`vsredund.trajectory.RowSink` writing trajectory.csv chunk by chunk, in the byte format of
+    :func:`trajectory_csv`. The rows go to ``trajectory.csv.tmp``, renamed to trajectory.csv by
+    :meth:`close` (a finished or interrupted run): a killed process leaves no file that looks complete."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        self._tmp = path.with_name(path.name + ".tmp")
+        self._file: TextIO | None = None
+
+    def start(self, columns: list[str]) -> None:
+        self._file = self._tmp.open("w", encoding="utf-8")
+        self._file.write(",".join(columns) + "\n")
+
+    def write(self, rows: np.ndarray) -> None:
+        assert self._file is not None, "start() first"
+        self._file.write(_csv_lines(rows))
+        self._file.flush()  # the rows done are on disk even if the process dies later
+
+    def close(self) -> None:
+        if self._file is not None:
+            self._file.close()
+            self._file = None
+            os.replace(self._tmp, self.path)
+
+
+def write_metrics(out_dir: Path, metrics: dict[str, Any]) -> Path:
+    json_path = out_dir / "metrics.json"
+    _atomic_write(json_path, json.dumps(metrics, indent=2, sort_keys=True, default=_json_default) + "\n")
+    return json_path
 
 
 def write_run(out_dir: Path, traj: Trajectory, metrics: dict[str, Any]) -> list[Path]:
     out_dir.mkdir(parents=True, exist_ok=True)
     csv_path = out_dir / "trajectory.csv"
-    json_path = out_dir / "metrics.json"
     _atomic_write(csv_path, trajectory_csv(traj))
-    _atomic_write(json_path, json.dumps(metrics, indent=2, sort_keys=True, default=_json_default) + "\n")
-    return [csv_path, json_path]
+    return [csv_path, write_metrics(out_dir, metrics)]
+
+
+def check_out_dir(out_dir: Path) -> str | None:
+    """Why `out_dir` cannot receive a run's files (None: it can), checked before any work: it is created if
+    missing, and must be a writable folder."""
+    if out_dir.exists() and not out_dir.is_dir():
+        return f"{out_dir} exists and is not a folder"
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        return f"cannot create the folder {out_dir} ({exc.strerror})"
+    try:  # a real write: permission bits alone say nothing for root or on a read-only mount
+        with tempfile.TemporaryFile(dir=out_dir):
+            pass
+    except OSError as exc:
+        return f"cannot write in the folder {out_dir} ({exc.strerror})"
+    return None
 
 
 def _json_default(value: object) -> object:
