@@ -149,6 +149,29 @@ def bench_rendered(
     return out
 
 
+def bench_streamed_memory(iterations: tuple[int, ...] = (1_000, 10_000, 100_000)) -> dict[str, float]:
+    """Peak Python heap (MB, tracemalloc) of a free-camera run streamed to disk (`run(..., out=DIR)`, as
+    `vsredund run --out` does) against the number of iterations, and of the same longest run kept in
+    memory. paper-case1d never converges (its ||e|| stalls at 5e-4), so it runs its whole budget."""
+    import tempfile
+    import tracemalloc
+
+    from vsredund.api import load, run
+
+    base = load("paper-case1d")
+    out: dict[str, float] = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for n in iterations:
+            for label, target in (("streamed", tmp), ("kept in memory", None)):
+                if target is None and n != iterations[-1]:
+                    continue
+                tracemalloc.start()
+                run(base.with_(max_iterations=n), out=target)
+                out[f"peak memory, {n} free-camera iterations, {label} [MB]"] = tracemalloc.get_traced_memory()[1] / 1e6
+                tracemalloc.stop()
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m vsredund.bench", description=__doc__)
     parser.parse_args(argv)
@@ -157,6 +180,8 @@ def main(argv: list[str] | None = None) -> int:
     for label, seconds in results.items():
         unit, value = ("ms", seconds * 1e3) if seconds >= 1e-3 else ("us", seconds * 1e6)
         print(f"{label:<{width}}  {value:8.2f} {unit}")
+    for label, megabytes in bench_streamed_memory().items():
+        print(f"{label}  {megabytes:8.2f}")
     return 0
 
 

@@ -36,7 +36,9 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        return int(args.func(args))
+        code = int(args.func(args))
+        sys.stdout.flush()  # here, not at interpreter exit, so that a closed pipe is caught below
+        return code
     except VsredundError as exc:
         print(f"vsredund: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
