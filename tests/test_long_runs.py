@@ -73,7 +73,8 @@ def test_a_signal_stops_a_long_run_cleanly_with_its_outputs(tmp_path, signum, co
     assert metrics["final_error_norm"] == data[-1, columns.index("error_norm")]
     name = signal.Signals(signum).name
     assert metrics["stop_reason"] == f"interrupted by {name} before iteration {rows}"
-    assert f"interrupted: interrupted by {name} before iteration {rows} ({rows} iterations recorded)" in metrics["events"]
+    event = f"interrupted: interrupted by {name} before iteration {rows} ({rows} iterations recorded)"
+    assert event in metrics["events"]
     assert f"long: interrupted after {rows} iterations" in stdout
 
 
