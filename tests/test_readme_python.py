@@ -65,7 +65,7 @@ def test_validation_cannot_be_bypassed():
     from vsredund.errors import ScenarioError
 
     case = vsredund.load("paper-case2b")
-    with pytest.raises(ScenarioError, match=r"^dt must be > 0, got -1.0$"):
+    with pytest.raises(ScenarioError, match=r"^dt must satisfy 0.0001 <= dt <= 1, got -1.0$"):
         dataclasses.replace(case, dt_s=-1.0)
     with pytest.raises(ScenarioError, match=r"^\[controller\] e0 must be < e1"):
         dataclasses.replace(case.controller, e0=0.5)

@@ -2,7 +2,8 @@
 
 Iteration k (:meth:`ServoLoop.step`): measure at the current state, compute the command; if ‖e‖ < tolerance
 stop without applying it (converged); otherwise apply it for dt and go on. A :class:`ServoStop` from the
-plant, a non-finite command or a diverging error stops the run safely: nothing more is sent, the plant is
+plant, a non-finite command, a runaway command (a camera or joint speed beyond the configured bounds, with
+the likely cause in the reason) or a diverging error stops the run safely: nothing more is sent, the plant is
 halted and the reason recorded. :meth:`ServoLoop.run` drives the steps, hands each :class:`Iteration` to the
 trajectory recorder (columns by name) and to the observers, and returns the :class:`Trajectory`.
 """
@@ -20,8 +21,9 @@ from numpy.typing import NDArray
 from vsredund.control.controller import ControlStep
 from vsredund.control.secondary import SecondaryTask
 from vsredund.errors import ServoStop
+from vsredund.metrics import RowSummary
 from vsredund.plant import Applied, Measurement, Plant, PlantInfo
-from vsredund.trajectory import Trajectory, TrajectoryRecorder
+from vsredund.trajectory import RowSink, Trajectory, TrajectoryRecorder, column_names
 from vsredund.vision.tasks import FeatureTask
 
 __all__ = ["Controller", "Iteration", "Outcome", "ServoLoop", "ServoObserver", "Stopped"]
@@ -96,9 +98,20 @@ class ServoLoop:
     observers: list[ServoObserver] = field(default_factory=list)
     band_rho: float | None = None  # the joint-limit activation band, for the band metrics
     extra_metrics: dict[str, float] = field(default_factory=dict)  # run-level facts (e.g. taught_error_px)
+    # runaway guard: a command beyond these is physically absurd and stops the run (inf: no guard)
+    max_command_linear_speed_mps: float = np.inf
+    max_command_angular_speed_rad_s: float = np.inf
+    max_command_joint_speed_rad_s: float = np.inf  # arms: any |q̇_i|
+
+    # streamed run: the rows go to this sink as they are produced instead of staying in memory
+    row_sink: RowSink | None = None
 
     def __post_init__(self) -> None:
         self._divergence_bound = np.inf
+        self._stop_request: str | None = None
+        # squared bounds, so that the per-iteration test is two dot products and no square root
+        self._v2_bound = self.max_command_linear_speed_mps**2
+        self._w2_bound = self.max_command_angular_speed_rad_s**2
 
     def step(self, k: int) -> Iteration | Stopped:
         """One iteration: measure, compute, then apply — or stop, recording why."""
@@ -115,10 +128,17 @@ class ServoLoop:
             self._divergence_bound = self.divergence_factor * max(step.error_norm, 1e-3)
         time_s = k * self.dt_s
 
+        twist = step.qdot if m.J_cam is None else m.J_cam @ step.qdot
+        v, w = twist[:3], twist[3:]
         if not np.all(np.isfinite(step.qdot)):
             reason = f"non-finite command at iteration {k}"
+        elif (
+            v @ v > self._v2_bound
+            or w @ w > self._w2_bound
+            or (m.J_cam is not None and float(np.abs(step.qdot).max()) > self.max_command_joint_speed_rad_s)
+        ):
+            reason = self._runaway_reason(k, twist, step, m, J)
         elif step.error_norm < self.tolerance:
-            twist = step.qdot if m.J_cam is None else m.J_cam @ step.qdot
             twists = _twists(twist, step, m.J_cam, 1.0)
             return Iteration(k, time_s, m, e, step, Outcome.CONVERGED, twists, None)
         elif step.error_norm > self._divergence_bound:
@@ -133,16 +153,70 @@ class ServoLoop:
                 return Iteration(k, time_s, m, e, step, Outcome.CONTINUE, twists, applied)
         return Iteration(k, time_s, m, e, step, Outcome.STOPPED, None, None, reason)
 
+    def _runaway_reason(
+        self, k: int, twist: NDArray[np.float64], step: ControlStep, m: Measurement, J: NDArray[np.float64]
+    ) -> str:
+        """Which bound the command of iteration k broke, by how much, and the likely cause (computed only on
+        the stop, so the guard itself costs two dot products per iteration)."""
+        v_mps, w_rad_s = float(np.linalg.norm(twist[:3])), float(np.linalg.norm(twist[3:]))
+        if v_mps > self.max_command_linear_speed_mps:
+            what = f"‖v‖ = {v_mps:.3g} m/s > {self.max_command_linear_speed_mps:g} m/s"
+        elif w_rad_s > self.max_command_angular_speed_rad_s:
+            what = (
+                f"‖ω‖ = {np.degrees(w_rad_s):.3g} deg/s > {np.degrees(self.max_command_angular_speed_rad_s):.4g} deg/s"
+            )
+        else:
+            i = int(np.argmax(np.abs(step.qdot)))
+            what = f"|q̇_{i + 1}| = {abs(step.qdot[i]):.3g} rad/s > {self.max_command_joint_speed_rad_s:g} rad/s"
+        return f"runaway command at iteration {k}: {what} (likely cause: {self._likely_cause(step, m, J)})"
+
+    def _likely_cause(self, step: ControlStep, m: Measurement, J: NDArray[np.float64]) -> str:
+        # L_s has 1/Z terms and s = X/Z: a depth near (or behind) the camera plane, now or at the goal, makes
+        # the features and the command explode
+        z_min_m = float(np.min(m.Z))
+        if z_min_m < _DEGENERATE_DEPTH_M:
+            return f"a degenerate depth: Z = {z_min_m:.3g} m, the target on or behind the camera plane"
+        z_star = getattr(self.task, "Z_star", None)  # the point task's goal depths (other tasks may have none)
+        if z_star is not None and float(np.min(z_star)) < _DEGENERATE_DEPTH_M:
+            return f"a degenerate goal depth: Z* = {float(np.min(z_star)):.3g} m, the goal pose almost on the camera"
+        gain_dt = step.gain * self.dt_s
+        if gain_dt >= 1.0:  # the discrete loop e_k+1 ≈ (1 − λ·dt) e_k overshoots once λ·dt ≥ 1
+            return (
+                f"gain too high: lambda = {step.gain:.3g} 1/s with dt = {self.dt_s:g} s gives lambda·dt = "
+                f"{gain_dt:.3g} >= 1 (lower [controller] gain or dt)"
+            )
+        sigma = np.linalg.svd(J, compute_uv=False)
+        sigma_min = float(sigma[min(J.shape) - 1])
+        return (
+            f"a near-singular task Jacobian (smallest singular value {sigma_min:.3g}, largest {float(sigma[0]):.3g}): "
+            "typically the target seen from behind or edge-on, or an interaction-matrix depth choice "
+            "([controller] depth) that is singular at this pose; check [camera] start / goal, the target pose and dt"
+        )
+
+    def request_stop(self, why: str) -> None:
+        """Ask the run to stop cleanly before its next iteration (safe from a signal handler: it only sets a
+        flag, so an iteration is never cut in half)."""
+        self._stop_request = why
+
     def run(self) -> Trajectory:
         info = self.plant.info()
         n_features = self.task.s_star.shape[0]
-        rec = TrajectoryRecorder(n_features, info.joints, self.max_iterations)
+        sink = self.row_sink
+        summary = None
+        if sink is not None:  # the rows will not stay in memory: the metrics' reductions follow the chunks
+            n_joints = None if info.joints is None else len(info.joints.names)
+            summary = RowSummary(column_names(n_features, n_joints), info.joints, self.band_rho)
+        rec = TrajectoryRecorder(n_features, info.joints, sink=sink, summary=summary)
         for observer in self.observers:
             observer.on_start(info, rec.columns)
         stop_reason: str | None = None
-        converged = False
+        converged = interrupted = False
         fallback_count, fallback_first = 0, -1
         for k in range(self.max_iterations):
+            if self._stop_request is not None:
+                interrupted = True
+                stop_reason = f"interrupted by {self._stop_request} before iteration {k}"
+                break
             it = self.step(k)
             if isinstance(it, Stopped):
                 stop_reason = it.stop_reason
@@ -169,11 +243,14 @@ class ServoLoop:
             )
         report = self.plant.report()
         events.extend(report.events)
-        if stop_reason is not None:
+        if interrupted:
+            events.append(f"interrupted: {stop_reason} ({rec.rows} iterations recorded)")
+        elif stop_reason is not None:
             events.append(f"stopped: {stop_reason}")
+        data = rec.finish()
         traj = Trajectory(
             columns=rec.columns,
-            data=rec.finish(),
+            data=data,
             dt_s=self.dt_s,
             s_star=self.task.s_star,
             has_secondary=bool(self.controller.tasks),
@@ -183,10 +260,16 @@ class ServoLoop:
             joints=info.joints,
             band_rho=self.band_rho,
             extra_metrics={**self.extra_metrics, **report.metrics},
+            interrupted=interrupted,
+            summary=summary,
+            streamed_rows=None if sink is None else rec.rows,
         )
         for observer in self.observers:
             observer.on_finish(traj)
         return traj
+
+
+_DEGENERATE_DEPTH_M = 0.01  # a point closer than 1 cm to the camera plane: no bundled scenario comes near
 
 
 def _twists(

@@ -6,7 +6,7 @@ layer or of layers below it (run-time imports; `if TYPE_CHECKING:` blocks are an
     plant                            the contract between the loop and its plants (plain values)
     vision                           camera conventions, features, feature tasks, corner detection
     robot, sim                       Pinocchio kinematics, the free camera, the MuJoCo arm
-    servo, trajectory, metrics, build, kernel, plugins   the loop, assembling it from a config
+    servo, trajectory, metrics, build, kernel, plugins, provenance   the loop, assembling it from a config
     record                           files, figures, Rerun recordings (observers of the loop)
     api, check, sweep                the Python API, the regression check, parameter sweeps
     commands, cli, bench, __main__   the command line and the benchmark (the top)
@@ -32,7 +32,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("plant",),
     ("vision",),
     ("robot", "sim"),
-    ("servo", "trajectory", "metrics", "build", "kernel", "plugins"),
+    ("servo", "trajectory", "metrics", "build", "kernel", "plugins", "provenance"),
     ("record",),
     ("api", "check", "sweep"),
     ("commands", "cli", "cli_util", "bench", "__main__", "__init__"),

@@ -271,7 +271,8 @@ def test_connect_address_forms() -> None:
 def test_figure_writes_a_png(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     a, b = _short_scenario(tmp_path, "paper-case2b"), _short_scenario(tmp_path, "paper-case2c")
     out = tmp_path / "fig" / "fig3.png"
-    assert main(["figure", str(a), str(b), "--out", str(out)]) == 0
+    # the short copies stop after 40 iterations, unconverged: the figure is written, and the exit code says so
+    assert main(["figure", str(a), str(b), "--out", str(out)]) == 1
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert "paper-case2c" in capsys.readouterr().out
 

@@ -278,6 +278,12 @@ def _check_pose(section: Section, key: str, pose: Vec6) -> None:
         section.fail(key, f"rotation theta-u must be within {MAX_THETAU_DEG:g} deg, got |theta-u| = {angle:.3g} deg")
 
 
+# Sane ranges, refused at load time: below 0.1 ms a period integrates nothing a camera could see (dt = 1e-9
+# "runs" 1500 iterations without moving), above 1 s the loop is no longer a servo.
+DT_RANGE_S = Range(1e-4, 1.0, low_included=True, high_included=True)
+_JOINT_SPEED_DEFAULT = 30.0  # rad/s: compared with, to refuse the key on the free camera
+
+
 @dataclass(frozen=True)
 class Scenario(Section):
     """A whole scenario. Build it from a file (:func:`vsredund.config.load_scenario`), in code, or vary one
@@ -288,7 +294,7 @@ class Scenario(Section):
     plant: PlantKind = setting(None, "what is servoed", required=True)
     camera: CameraConfig = setting(None, "start and goal", required=True)
     description: str = setting("", "one line shown by `vsredund list`")
-    dt_s: float = setting(0.04, "control period", key="dt", unit="s", valid=POSITIVE)
+    dt_s: float = setting(0.04, "control period", key="dt", unit="s", valid=DT_RANGE_S)
     max_iterations: int = setting(1500, "iteration budget", valid=Range(0, MAX_ITERATIONS, high_included=True))
     tolerance_given: float | None = setting(
         None,
@@ -302,6 +308,20 @@ class Scenario(Section):
     )
     max_angular_speed: float | None = setting(
         None, "optional bound on the camera's ||w||: scales the whole command (q̇ on arms)", unit="deg/s", valid=POSITIVE
+    )
+    # Runaway guard: a command beyond these stops the run with the likely cause. The bundled scenarios command
+    # at most 0.56 m/s, 50.5 deg/s and 2.45 rad/s on a joint: the defaults leave a margin of 12x or more.
+    max_command_linear_speed: float = setting(
+        10.0, "runaway guard: a commanded ||v|| above this stops the run", unit="m/s", valid=POSITIVE
+    )
+    max_command_angular_speed: float = setting(
+        720.0, "runaway guard: a commanded ||w|| above this stops the run", unit="deg/s", valid=POSITIVE
+    )
+    max_command_joint_speed: float = setting(
+        _JOINT_SPEED_DEFAULT,
+        "arms, runaway guard: a commanded |qdot_i| above this stops the run",
+        unit="rad/s",
+        valid=POSITIVE,
     )
     target: TargetConfig = field(default_factory=TargetConfig)
     controller: ControllerConfig = field(default_factory=ControllerConfig)
@@ -319,6 +339,8 @@ class Scenario(Section):
             ):
                 if section != default:
                     raise ConfigError(f"[{table}] {_ARM_ONLY}")
+            if self.max_command_joint_speed != _JOINT_SPEED_DEFAULT:
+                raise ConfigError(f"max_command_joint_speed {_ARM_ONLY}")
             for where, value in (
                 ("[secondary] joint_velocity", self.secondary.joint_velocity),
                 ("[target] pose", self.target.pose),
@@ -366,6 +388,16 @@ class Scenario(Section):
     @property
     def max_angular_speed_rad(self) -> float | None:
         return None if self.max_angular_speed is None else math.radians(self.max_angular_speed)
+
+    @property
+    def max_command_angular_speed_rad(self) -> float:
+        return math.radians(self.max_command_angular_speed)
+
+    @property
+    def run_name(self) -> str:
+        """What outputs and golden files call this run: the file's stem when read from a file (an edited copy
+        is its own run, whatever its `name` key says), its name when built in code."""
+        return self.path.stem if self.path is not None else self.name
 
     @property
     def label(self) -> str:
