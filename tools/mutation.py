@@ -1,0 +1,78 @@
+"""Mutation run of the control core, outside CI (slow: it runs the covering tests once per mutant).
+
+    python tools/mutation.py                          # every mutant of src/vsredund/control/, then the table
+    python tools/mutation.py 'vsredund.control.laws*'  # only the mutants whose names match
+    python tools/mutation.py --summary                # the per-module table of the last run, nothing re-run
+
+What is mutated and which tests run per mutant live in pyproject.toml [tool.mutmut]: every module of
+control/, against the fast control tests only (tests/control/, test_projectors, test_switching,
+test_joint_limits), so a mutant costs seconds, not a scenario run. mutmut keeps its results in mutants/
+(git-ignored) and re-runs only mutants whose function changed. One worker, at low priority: the machines
+this runs on are shared. CI=1 selects the derandomised hypothesis profile (tests/conftest.py), so two runs
+on the same code draw the same examples and give the same score. Scores are recorded in tests/MUTATION.md.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import subprocess
+import sys
+from collections import Counter, defaultdict
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+# mutmut's status names; a timeout means the mutant made the tests hang, i.e. they noticed it.
+DETECTED = {"killed", "timeout", "caught by type check", "segfault"}
+RESULT_LINE = re.compile(r"^\s+(?P<name>vsredund\.control\.(?P<module>\w+)\.\S+): (?P<status>.+)$")
+
+
+def mutmut(*args: str) -> subprocess.CompletedProcess[str]:
+    env = dict(os.environ, CI="1", MUJOCO_GL="egl")
+    command = ["nice", "-n", "10", sys.executable, "-m", "mutmut", *args]
+    return subprocess.run(command, cwd=ROOT, env=env, text=True, capture_output=args[0] == "results", check=False)
+
+
+def summary() -> int:
+    """Print a markdown table of the last run per module and the surviving mutants; 1 if there is none."""
+    results = mutmut("results", "--all", "true")
+    counts: dict[str, Counter[str]] = defaultdict(Counter)
+    undetected: list[str] = []
+    for line in results.stdout.splitlines():
+        match = RESULT_LINE.match(line)
+        if match is None:
+            continue
+        counts[match["module"]][match["status"]] += 1
+        if match["status"] not in DETECTED:
+            undetected.append(f"{match['name']}: {match['status']}")
+    if not counts:
+        print("no mutation results: run `python tools/mutation.py` first", file=sys.stderr)
+        return 1
+    print("| module | mutants | detected | survived | no tests | other | score |")
+    print("|---|---:|---:|---:|---:|---:|---:|")
+    for module, c in sorted(counts.items()):
+        total = sum(c.values())
+        detected = sum(c[s] for s in DETECTED)
+        other = total - detected - c["survived"] - c["no tests"]
+        print(
+            f"| {module}.py | {total} | {detected} | {c['survived']} | {c['no tests']} | {other} "
+            f"| {100.0 * detected / total:.1f} % |"
+        )
+    print("\nnot detected:")
+    for name in undetected:
+        print(f"  {name}")
+    return 0
+
+
+def main(argv: list[str]) -> int:
+    if argv[:1] == ["--summary"]:
+        return summary()
+    run = mutmut("run", "--max-children", "1", *argv)
+    if run.returncode != 0:
+        print(f"mutmut run exited with {run.returncode}", file=sys.stderr)
+        return run.returncode
+    return summary()
+
+
+if __name__ == "__main__":
+    raise SystemExit(main(sys.argv[1:]))
