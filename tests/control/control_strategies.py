@@ -106,5 +106,8 @@ def error_with_cosine(kj: KnownJacobian, cosine: float, norm: float, seed: int) 
 error_norms = st.floats(-8.0, 0.0).map(lambda x: 10.0**x)
 # cosines between e and range(J) far enough from the 1e-8 kernel threshold that round-off cannot flip them:
 # ≤ 1e-9 must be degenerate, ≥ 1e-7 must not (the 1e-8..1e-3 band a 1e-3 threshold would wrongly catch).
-degenerate_cosines = st.floats(-16.0, -9.0).map(lambda x: 10.0**x)
-regular_cosines = st.floats(-7.0, -0.6).map(lambda x: 10.0**x)
+# Drawn as mantissa × decade so that every decade is sampled (hypothesis favours the ends of a float range).
+degenerate_cosines = st.one_of(
+    st.just(0.0), st.tuples(st.floats(1.0, 10.0), st.integers(-16, -10)).map(lambda t: t[0] * 10.0 ** t[1])
+)
+regular_cosines = st.tuples(st.floats(1.0, 10.0), st.integers(-7, -2)).map(lambda t: t[0] * 10.0 ** t[1])

@@ -83,10 +83,10 @@ def test_zero_error_is_degenerate(shape):
     st.integers(0, 2**32 - 1),
 )
 def test_decision_on_random_tasks_near_the_kernel(kj, e_norm, cosine_and_fallback, seed):
-    """Any J of the real shapes (rank-deficient ones too), ‖e‖ from 1e-8 to 1, e within a cosine of 1e-16
-    to 0.25 of Ker(Jᵀ): the decision follows the cosine only. Where the norm task is regular, the controller
-    decreases ‖e‖ exactly at rate λ‖e‖ (eq 7: J_‖e‖ q̇_‖e‖ = −λ‖e‖); where it is not, it sends q̇_e = −λJ⁺e
-    computed from the construction.
+    """Any J of the real shapes (rank-deficient ones too), ‖e‖ from 1e-8 to 1, e at a cosine of 0 or 1e-16
+    to 0.1 with range(J), i.e. near Ker(Jᵀ): the decision follows the cosine only. Where the norm task is
+    regular, the controller decreases ‖e‖ exactly at rate λ‖e‖ (eq 7: J_‖e‖ q̇_‖e‖ = −λ‖e‖); where it is
+    not, it sends q̇_e = −λJ⁺e computed from the construction.
 
     Kills: KERNEL_RTOL moved by a decade or more either way; a test on ‖Jᵀe‖ or eᵀJJᵀe without the scale."""
     cosine, fallback = cosine_and_fallback
