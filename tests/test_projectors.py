@@ -4,12 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from vsredund.control import (
-    PINV_RCOND,
     ControllerConfig,
     RedundancyController,
     blend_law,
@@ -25,6 +24,9 @@ from vsredund.control import (
 from vsredund.control.secondary import ConstantJointVelocity
 
 finite = st.floats(-10.0, 10.0, allow_nan=False, allow_infinity=False)
+# The documented pseudo-inverse cut-off (ViSP's vpServo default), written out rather than imported so that a
+# changed PINV_RCOND fails here instead of moving the expectation with it.
+CUTOFF = 1e-6
 
 
 @st.composite
@@ -35,9 +37,8 @@ def task(draw):
     J = draw(arrays(np.float64, (k, n), elements=finite))
     e = draw(arrays(np.float64, (k,), elements=finite))
     g = draw(arrays(np.float64, (n,), elements=finite))
+    # an absolute floor: tiny e and e near Ker(Jᵀ) are sampled by tests/control/ with a known SVD instead
     scale = max(1.0, float(np.linalg.norm(J)) * float(np.linalg.norm(e)))
-    from hypothesis import assume
-
     assume(np.linalg.norm(J.T @ e) > 1e-3 * scale)
     return J, e, g
 
@@ -53,9 +54,9 @@ def test_classic_projector_is_an_orthogonal_projector_onto_ker_J(t):
     P = classic_projector(J)
     np.testing.assert_allclose(P, P.T, atol=1e-9)
     np.testing.assert_allclose(P @ P, P, atol=1e-8)
-    # J⁺ drops singular values below PINV_RCOND·σ_max, so J P = 0 up to those dropped values
+    # J⁺ drops singular values below CUTOFF·σ_max, so J P = 0 up to those dropped values
     sigma = np.linalg.svd(J, compute_uv=False)
-    cut = PINV_RCOND * sigma[0]
+    cut = CUTOFF * sigma[0]
     np.testing.assert_allclose(J @ P, 0.0, atol=1.01 * cut + 1e-9 * max(1.0, sigma[0]))
     assert _rank(P) == J.shape[1] - int(np.count_nonzero(sigma > cut))
 
@@ -136,7 +137,6 @@ def test_error_in_kernel_of_Jt_falls_back_to_classic():
     J = rng.normal(size=(8, 6))
     U, _, _ = np.linalg.svd(J)
     e = U[:, 7] * 0.3  # orthogonal to range(J): Jᵀe = 0, the singularity of eq 10
-    assert np.linalg.norm(J.T @ e) < 1e-12
     step = RedundancyController(ControllerConfig(law="blend", projector="switched", e0=0.1, e1=0.2)).compute(e, J)
     assert step.degenerate and step.law_weight == 0.0 and step.projector_weight == 0.0
     assert np.all(np.isfinite(step.qdot))
@@ -185,4 +185,4 @@ def test_pinv_matches_numpy_with_the_same_cutoff(k, n, rank, seed):
     rng = np.random.default_rng(seed)
     r = min(rank, k, n)
     J = rng.normal(size=(k, r)) @ rng.normal(size=(r, n)) if r else np.zeros((k, n))
-    np.testing.assert_allclose(pinv(J), np.linalg.pinv(J, rcond=PINV_RCOND), atol=1e-9)
+    np.testing.assert_allclose(pinv(J), np.linalg.pinv(J, rcond=CUTOFF), atol=1e-9)
