@@ -34,7 +34,8 @@ def mutmut(*args: str) -> subprocess.CompletedProcess[str]:
 
 
 def summary() -> int:
-    """Print a markdown table of the last run per module and the surviving mutants; 1 if there is none."""
+    """Print a markdown table of the last run per module (score = detected / checked) and the mutants that
+    were checked and not detected; 1 if there is no result yet."""
     results = mutmut("results", "--all", "true")
     counts: dict[str, Counter[str]] = defaultdict(Counter)
     undetected: list[str] = []
@@ -43,21 +44,19 @@ def summary() -> int:
         if match is None:
             continue
         counts[match["module"]][match["status"]] += 1
-        if match["status"] not in DETECTED:
+        if match["status"] not in DETECTED | {"not checked"}:
             undetected.append(f"{match['name']}: {match['status']}")
     if not counts:
         print("no mutation results: run `python tools/mutation.py` first", file=sys.stderr)
         return 1
-    print("| module | mutants | detected | survived | no tests | other | score |")
+    print("| module | mutants | checked | detected | survived | no tests | score |")
     print("|---|---:|---:|---:|---:|---:|---:|")
     for module, c in sorted(counts.items()):
         total = sum(c.values())
+        checked = total - c["not checked"]
         detected = sum(c[s] for s in DETECTED)
-        other = total - detected - c["survived"] - c["no tests"]
-        print(
-            f"| {module}.py | {total} | {detected} | {c['survived']} | {c['no tests']} | {other} "
-            f"| {100.0 * detected / total:.1f} % |"
-        )
+        score = f"{100.0 * detected / checked:.1f} %" if checked else "–"
+        print(f"| {module}.py | {total} | {checked} | {detected} | {c['survived']} | {c['no tests']} | {score} |")
     print("\nnot detected:")
     for name in undetected:
         print(f"  {name}")

@@ -80,7 +80,10 @@ def test_compute_matches_the_paper(law, projector, schedule, kj, error_norm, see
         J_cam = rng.normal(size=(6, n))
         g = J_cam.T @ np.linalg.solve(J_cam @ J_cam.T, twist)
 
-    cfg = ControllerConfig(law=law, projector=projector, gain=GAIN0, gain_schedule=schedule, e0=E0, e1=E1)
+    # strings, as a scenario file gives them: the config must turn them into the enums the code compares
+    cfg = ControllerConfig(
+        law=str(law), projector=str(projector), gain=GAIN0, gain_schedule=str(schedule), e0=E0, e1=E1
+    )
     step = RedundancyController(cfg, [ConstantTwist(twist)]).compute(e, kj.J, np.zeros(n), J_cam)
     qdot, q_main, P, gain = paper_command(law, projector, schedule, e, kj.J, kj.pinv(), g)
 

@@ -50,10 +50,9 @@ def test_singular_value_exactly_at_the_cutoff_is_dropped(shape):
     np.testing.assert_array_equal(pinv(J), expected)
 
 
-def test_zero_and_empty_matrices():
-    """J = 0 has J⁺ = 0 (nothing kept); a k×0 task (no joints) gives a 0×k J⁺."""
+def test_zero_matrix():
+    """J = 0 has J⁺ = 0: nothing is kept."""
     np.testing.assert_array_equal(pinv(np.zeros((8, 6))), np.zeros((6, 8)))
-    assert pinv(np.zeros((8, 0))).shape == (0, 8)
 
 
 @settings(max_examples=150, deadline=None)

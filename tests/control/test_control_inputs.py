@@ -1,0 +1,92 @@
+"""Input checks and edge inputs of control/: each bad value is refused with a message naming it, each
+edge value that is valid is accepted (found by mutation: these boundaries had no test)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from vsredund.control import ControllerConfig, GainSchedule, Law, Projector, RedundancyController, pinv
+from vsredund.control.linalg import as_matrix, as_vector
+from vsredund.control.projectors import norm_denominator
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"e0": 0.1, "e1": math.inf}, r"e0 and e1 must be finite, got e0=0.1, e1=inf"),  # kills `and` → `or`
+        ({"e0": math.nan, "e1": 0.3}, r"e0 and e1 must be finite"),
+        ({"e0": -0.1, "e1": 0.3}, r"e0 must be >= 0, got -0.1"),
+        ({"e0": 0.2, "e1": 0.2}, r"e0 must be < e1, got e0=0.2, e1=0.2"),  # kills `<` → `<=`
+        ({"gain": 0.0}, r"gain must be a positive finite number, got 0.0"),  # kills `> 0` → `>= 0`
+        ({"gain": math.inf}, r"gain must be a positive finite number"),
+    ],
+)
+def test_bad_configuration_is_refused_by_name(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        ControllerConfig(**kwargs)
+
+
+def test_zero_e0_is_valid():
+    """e0 = 0 is allowed (eq 25 then switches back only at e = 0). Kills: `e0 < 0` → `e0 <= 0`."""
+    assert ControllerConfig(e0=0.0, e1=0.1).e0 == 0.0
+
+
+def test_strings_become_enum_members():
+    """A config read from TOML carries strings; the dataclass turns them into the enums the code compares by
+    identity (gains.scheduled_gain uses `is`). Kills: any of the three conversions dropped or misnamed."""
+    cfg = ControllerConfig(law="norm", projector="classic", gain_schedule="error-norm")
+    assert cfg.law is Law.NORM
+    assert cfg.projector is Projector.CLASSIC
+    assert cfg.gain_schedule is GainSchedule.ERROR_NORM
+
+
+@pytest.mark.parametrize(
+    ("call", "message"),
+    [
+        (lambda: as_vector(np.zeros((2, 2)), "e"), r"e must be a 1-D vector, got an array of shape \(2, 2\)"),
+        (lambda: as_vector(np.zeros(3), "e", size=4), r"e must have 4 components, got 3"),
+        (lambda: as_vector([1.0, math.inf], "e"), r"e must be finite"),
+        (lambda: as_matrix(np.zeros(3), "J"), r"J must be a 2-D matrix, got an array of shape \(3,\)"),
+        (lambda: as_matrix(np.zeros((2, 3)), "J", rows=4), r"J must have 4 rows, got shape \(2, 3\)"),
+        (lambda: as_matrix(np.zeros((2, 3)), "J_cam", cols=4), r"J_cam must have 4 columns, got shape \(2, 3\)"),
+        (lambda: as_matrix([[math.nan]], "J"), r"J must be finite"),
+    ],
+)
+def test_bad_arrays_are_refused_by_name(call, message):
+    with pytest.raises(ValueError, match=message):
+        call()
+
+
+def test_checked_arrays_are_float64():
+    """Integer input comes back as float64 (the laws divide by it). Kills: the dtype argument dropped."""
+    assert as_vector([1, 2], "e").dtype == np.float64
+    assert as_matrix([[1, 2]], "J").dtype == np.float64
+
+
+def test_pinv_of_empty_tasks_has_the_transposed_shape():
+    """k×0 and 0×n Jacobians (no joints, no features) give an n×k J⁺ of zeros."""
+    assert pinv(np.zeros((8, 0))).shape == (0, 8)
+    assert pinv(np.zeros((0, 6))).shape == (6, 0)
+
+
+def test_unit_error_is_regular():
+    """‖e‖ = 1 exactly with e in range(J) is not degenerate. Kills: `e_norm == 0` → `e_norm == 1`."""
+    J = np.vstack([np.eye(6), np.zeros((2, 6))])
+    e = np.zeros(8)
+    e[0] = 1.0
+    assert norm_denominator(e, J)[2] is False
+
+
+def test_zero_jacobian_falls_back_without_nan():
+    """J = 0: eᵀJJᵀe = 0 and the scale-free threshold is 0 as well, so the test must be `≤`, not `<`,
+    or eq 10 divides 0 by 0. The classical fallback sends q̇ = −λJ⁺e = 0 and P_e = I."""
+    J = np.zeros((8, 6))
+    e = np.full(8, 0.1)
+    assert norm_denominator(e, J)[2] is True
+    step = RedundancyController(ControllerConfig(law="norm", projector="norm")).compute(e, J)
+    assert step.degenerate
+    np.testing.assert_array_equal(step.qdot, np.zeros(6))
+    np.testing.assert_array_equal(step.projector, np.eye(6))
