@@ -4,6 +4,7 @@ edge value that is valid is accepted (found by mutation: these boundaries had no
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass, field
 
 import numpy as np
 import pytest
@@ -11,6 +12,7 @@ import pytest
 from vsredund.control import ControllerConfig, GainSchedule, Law, Projector, RedundancyController, pinv
 from vsredund.control.linalg import as_matrix, as_vector
 from vsredund.control.projectors import norm_denominator
+from vsredund.control.secondary import TaskContext
 
 
 @pytest.mark.parametrize(
@@ -90,3 +92,46 @@ def test_zero_jacobian_falls_back_without_nan():
     assert step.degenerate
     np.testing.assert_array_equal(step.qdot, np.zeros(6))
     np.testing.assert_array_equal(step.projector, np.eye(6))
+
+
+@dataclass
+class RecordingTask:
+    """A secondary task that records the context it was given and proposes a fixed g."""
+
+    g: np.ndarray
+    seen: list[TaskContext] = field(default_factory=list)
+
+    def joint_velocity(self, ctx: TaskContext) -> np.ndarray:
+        self.seen.append(ctx)
+        return self.g
+
+
+@pytest.mark.parametrize("with_q", [True, False])
+def test_tasks_see_this_iterations_context(with_q):
+    """The task sees q (zeros when the plant has none), J_cam, this iteration's q̇_main and the projector
+    that will filter its g. Kills: any TaskContext field wired to None or to a default."""
+    rng = np.random.default_rng(4)
+    J, e = rng.normal(size=(8, 7)), rng.normal(size=8)
+    q, J_cam = rng.normal(size=7), rng.normal(size=(6, 7))
+    task = RecordingTask(rng.normal(size=7))
+    cfg = ControllerConfig(law="blend", projector="switched", e0=0.1, e1=10.0)
+    step = RedundancyController(cfg, [task]).compute(e, J, q if with_q else None, J_cam)
+    (ctx,) = task.seen
+    np.testing.assert_array_equal(ctx.q, q if with_q else np.zeros(7))
+    assert ctx.J_cam is J_cam
+    np.testing.assert_array_equal(ctx.qdot_main, step.qdot_main)
+    np.testing.assert_array_equal(ctx.projector, step.projector)
+    np.testing.assert_array_equal(step.g, task.g)
+
+
+@pytest.mark.parametrize("law", list(Law))
+@pytest.mark.parametrize("projector", list(Projector))
+def test_fallback_evaluates_nothing_singular(law, projector):
+    """At e = 0 every combination falls back without evaluating eq 6/9/10 (no 0/0, even discarded).
+    Kills: the norm law or P_‖e‖ computed whatever its weight (`> 0` → `>= 0`, `or True`)."""
+    with np.errstate(all="raise"):
+        cfg = ControllerConfig(law=law, projector=projector)
+        step = RedundancyController(cfg, [RecordingTask(np.ones(6))]).compute(np.zeros(8), np.eye(8, 6))
+    assert step.degenerate
+    np.testing.assert_array_equal(step.qdot_main, np.zeros(6))
+    np.testing.assert_array_equal(step.projector, np.zeros((6, 6)))  # P_e of a full-column-rank J
