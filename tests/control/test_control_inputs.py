@@ -135,3 +135,17 @@ def test_fallback_evaluates_nothing_singular(law, projector):
     assert step.degenerate
     np.testing.assert_array_equal(step.qdot_main, np.zeros(6))
     np.testing.assert_array_equal(step.projector, np.zeros((6, 6)))  # P_e of a full-column-rank J
+
+
+@pytest.mark.parametrize(
+    ("e", "J", "message"),
+    [
+        (np.array([np.nan, 0.0]), np.eye(2), r"^e must be finite"),
+        (np.zeros((2, 1)), np.eye(2), r"^e must be a 1-D vector"),
+        (np.zeros(3), np.eye(2), r"^J must have 3 rows"),
+    ],
+)
+def test_compute_names_its_argument(e, J, message):
+    """Anchored: "None must be finite" contains "e must be finite". Kills: the names passed as None."""
+    with pytest.raises(ValueError, match=message):
+        RedundancyController(ControllerConfig()).compute(e, J)
