@@ -109,17 +109,20 @@ def test_limits_are_validated(cls: type) -> None:
     with pytest.raises(ValueError, match=r"q_min_rad must be finite"):
         cls(np.array([0.0, math.nan]), np.ones(2))
     task = cls(*LIM)
-    with pytest.raises(ValueError, match=r"ctx.q|q_rad"):
+    with pytest.raises(ValueError, match=r"^(ctx\.q|q_rad) must have 2 components"):
         task.joint_velocity(ctx(np.zeros(3), np.zeros(3), np.eye(3)))
 
 
-def test_limits_are_copied_and_read_only() -> None:
+@pytest.mark.parametrize("cls", [GradientJointLimitAvoidance, IterativeJointLimitAvoidance])
+def test_limits_are_copied_and_read_only(cls: type) -> None:
     q_min, q_max = np.array([-1.0]), np.array([1.0])
-    task = IterativeJointLimitAvoidance(q_min, q_max)
-    q_min[0] = 0.9  # the task keeps its own copy
-    assert task.q_min_rad[0] == -1.0
+    task = cls(q_min, q_max)
+    q_min[0], q_max[0] = 0.9, 0.95  # the task keeps its own copies
+    assert (task.q_min_rad[0], task.q_max_rad[0]) == (-1.0, 1.0)
     with pytest.raises(ValueError):
         task.q_min_rad[0] = 0.0
+    with pytest.raises(ValueError):
+        task.q_max_rad[0] = 0.0
 
 
 # ------------------------------------------------------------------------------------------------------
