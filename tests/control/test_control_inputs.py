@@ -18,12 +18,12 @@ from vsredund.control.secondary import TaskContext
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
-        ({"e0": 0.1, "e1": math.inf}, r"e0 and e1 must be finite, got e0=0.1, e1=inf"),  # kills `and` → `or`
-        ({"e0": math.nan, "e1": 0.3}, r"e0 and e1 must be finite"),
-        ({"e0": -0.1, "e1": 0.3}, r"e0 must be >= 0, got -0.1"),
-        ({"e0": 0.2, "e1": 0.2}, r"e0 must be < e1, got e0=0.2, e1=0.2"),  # kills `<` → `<=`
-        ({"gain": 0.0}, r"gain must be a positive finite number, got 0.0"),  # kills `> 0` → `>= 0`
-        ({"gain": math.inf}, r"gain must be a positive finite number"),
+        ({"e0": 0.1, "e1": math.inf}, r"^\[controller\] e1 must be a finite number, got inf$"),
+        ({"e0": math.nan, "e1": 0.3}, r"^\[controller\] e0 must be a finite number, got nan$"),
+        ({"e0": -0.1, "e1": 0.3}, r"^\[controller\] e0 must be >= 0, got -0.1$"),  # kills `>=` → `>`
+        ({"e0": 0.2, "e1": 0.2}, r"^\[controller\] e0 must be < e1, got e0 = 0.2, e1 = 0.2$"),  # `<` → `<=`
+        ({"gain": 0.0}, r"^\[controller\] gain must be > 0, got 0.0$"),  # kills `> 0` → `>= 0`
+        ({"gain": math.inf}, r"^\[controller\] gain must be a finite number, got inf$"),
     ],
 )
 def test_bad_configuration_is_refused_by_name(kwargs, message):
