@@ -8,7 +8,7 @@
   with a black square in the board's x-y plane, centred on the body origin, normal along the body z. The
   square protrudes 0.25 mm on BOTH faces of the plate so the board reads the same from either side; the
   sizes below are placeholders that MujocoArm.set_target overwrites (square side, plate = 3 × side).
-  No contacts: collisions are disabled in code (neither Pinocchio nor the servo laws model them).
+  Contacts are on (vsredund.sim.mujoco.scene): the board and the floor are obstacles to the arm.
 -->
 <mujoco model="ur5_scene">
   <compiler angle="radian"/>

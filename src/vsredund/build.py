@@ -242,7 +242,17 @@ def build_arm_loop(scenario: Scenario) -> ServoLoop:
         source, s_star, Z_star, camera = _rendered_source(
             scenario, kin, sim, corners, T_world_target, T_cam_target_goal, s_star, Z_star, q_start, extra_metrics
         )
-    plant = ArmPlant(kin, q_start, T_world_target, source, corners, camera, mode=scenario.robot.mode, sim=sim)
+    plant = ArmPlant(
+        kin,
+        q_start,
+        T_world_target,
+        source,
+        corners,
+        camera,
+        mode=scenario.robot.mode,
+        sim=sim,
+        gravity_compensation=scenario.robot.gravity_compensated,
+    )
     tasks = secondary_tasks(scenario, kin.q_min, kin.q_max)
     return _servo_loop(scenario, plant, s_star, Z_star, tasks, extra_metrics)
 

@@ -163,7 +163,7 @@ def test_dynamic_step_tracks_a_constant_joint_velocity_without_warnings(pair) ->
     qdot_cmd = np.linspace(-0.2, 0.2, arm.n)
     q0, dt_s, n_periods = arm.q, 0.04, 12
     for _ in range(n_periods):
-        result = arm.step_dynamic(qdot_cmd, dt_s)
+        result = arm.step_dynamic(qdot_cmd, dt_s, kin.gravity_torque)
     assert np.max(np.abs(result.qdot - qdot_cmd)) < 0.01 * np.max(np.abs(qdot_cmd))
     # A few servo time constants of lag at the start, nothing more.
     assert np.max(np.abs(result.q - (q0 + qdot_cmd * dt_s * n_periods))) < 5e-3

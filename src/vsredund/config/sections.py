@@ -124,10 +124,24 @@ class RobotConfig(Section):
         None, "arms: start configuration instead of IK from [camera] start", unit="rad"
     )
     mode: RobotMode = setting(RobotMode.KINEMATIC, "arms: integrate q exactly, or MuJoCo physics with velocity servos")
+    gravity_compensation: bool | None = setting(
+        None,
+        "dynamic mode: Pinocchio's gravity torque g(q) fed forward to the joint servos (default true); "
+        "false lets the servos carry the arm's weight",
+    )
 
     def check(self) -> None:
         if self.seed is not None and self.start_joints is not None:
             raise ConfigError("[robot] give either seed (IK from [camera] start) or start_joints, not both")
+        if self.gravity_compensation is not None and self.mode is not RobotMode.DYNAMIC:
+            raise ConfigError(
+                "[robot] gravity_compensation only acts in mode = 'dynamic' (the kinematic mode has no forces)"
+            )
+
+    @property
+    def gravity_compensated(self) -> bool:
+        """On unless the file says false: a real arm's controller compensates gravity."""
+        return self.gravity_compensation is not False
 
 
 @dataclass(frozen=True)

@@ -71,6 +71,8 @@ class ArmKinematics:
         self.q_min: NDArray[np.float64] = model.lowerPositionLimit.copy()  # [rad]
         self.q_max: NDArray[np.float64] = model.upperPositionLimit.copy()  # [rad]
         self.qdot_max: NDArray[np.float64] = model.velocityLimit.copy()  # [rad/s], from the URDF
+        self.tau_max: NDArray[np.float64] = model.effortLimit.copy()  # [N·m], from the URDF
+        self._gravity_data = model.createData()  # apart from self.data: the measurement's kinematics stay as they are
 
         q_home = desc.q_home
         if q_home.shape != (self.n,):
@@ -101,6 +103,11 @@ class ArmKinematics:
         T_world_cam = pin.updateFramePlacement(self.model, self.data, self.camera_frame_id).homogeneous
         J_cam = pin.getFrameJacobian(self.model, self.data, self.camera_frame_id, pin.LOCAL)
         return T_world_cam, J_cam
+
+    def gravity_torque(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
+        """g(q) [N·m]: the joint torques that hold the arm still at q against gravity (Pinocchio's RNEA at
+        q̇ = q̈ = 0, the model-based gravity compensation of a real arm's controller)."""
+        return pin.computeGeneralizedGravity(self.model, self._gravity_data, q).copy()
 
     def flange_pose(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
         """T_world_flange (4×4): the frame the camera is mounted on."""

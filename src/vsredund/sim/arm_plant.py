@@ -4,8 +4,15 @@ Kinematics (camera pose, J_cam) always come from Pinocchio (:class:`vsredund.rob
 the plant integrates q in one of two modes:
 
 - ``kinematic``: q ← q + q̇·dt, exact for a joint velocity held over the period; no physics.
-- ``dynamic``: MuJoCo physics (:class:`vsredund.sim.mujoco.MujocoArm`) with gravity compensation and
-  joint-velocity servos tracking q̇ over the period, as a robot's low-level velocity controller would.
+- ``dynamic``: MuJoCo physics (:class:`vsredund.sim.mujoco.MujocoArm`): torque-limited joint-velocity
+  servos tracking q̇ over the period, as a robot's low-level velocity controller would, with contacts, and
+  (unless ``gravity_compensation=False``) Pinocchio's gravity torque g(q) fed forward at every physics step.
+  Torque saturation is counted (``torque_saturated_iterations``, ``peak_torque_demand_ratio`` in report()).
+
+What :meth:`ArmPlant.apply` reports as applied. Kinematic mode: q̇ and the twist J_cam(q_k)·q̇ of the
+command (the camera's velocity at the start of the period). Dynamic mode: what the arm did over the period,
+the mean joint velocity (q_{k+1} − q_k)/dt and the constant camera twist that moves T_world_cam(q_k) to
+T_world_cam(q_{k+1}) in dt, log(T_cam(k)⁻¹·T_cam(k+1))/dt (SE(3) log, camera frame, (v, ω)).
 
 Where the features come from is a separate :class:`FeatureSource` (analytic projection here, rendered
 images + corner detection in :mod:`vsredund.vision`), so the measurement step can be swapped.
@@ -106,10 +113,12 @@ class ArmPlant:
         camera: PinholeCamera | None = None,
         mode: RobotMode = RobotMode.KINEMATIC,
         sim: MujocoArm | None = None,
+        gravity_compensation: bool = True,
     ) -> None:
         mode = RobotMode(mode)
         if mode is RobotMode.DYNAMIC and sim is None:
             raise ValueError("the dynamic mode needs a MujocoArm (sim)")
+        self.gravity_compensation = gravity_compensation
         self.kin = kinematics
         self.n_dof: int = kinematics.n
         self.mode = mode
@@ -119,7 +128,10 @@ class ArmPlant:
         self.q = np.array(q_start, dtype=np.float64)
         self.q_min, self.q_max, self.qdot_max = kinematics.q_min, kinematics.q_max, kinematics.qdot_max
         self._J_cam = np.zeros((6, self.n_dof))
+        self._T_world_cam = np.eye(4)
         self.velocity_saturated_iterations = 0
+        self.torque_saturated_iterations = 0
+        self.peak_torque_demand_ratio = 0.0
         self._info = PlantInfo(
             n_dof=self.n_dof,
             corners_target_m=corners_target,
@@ -135,7 +147,7 @@ class ArmPlant:
         q = self.sim.q if self.mode is RobotMode.DYNAMIC and self.sim is not None else self.q
         self.q = q
         T_world_cam, J_cam = self.kin.camera_pose_and_jacobian(q)
-        self._J_cam = J_cam
+        self._J_cam, self._T_world_cam = J_cam, T_world_cam
         T_cam_target = inverse(T_world_cam) @ self.T_world_target
         f = self.source.features(q, T_cam_target)
         return Measurement(
@@ -163,14 +175,19 @@ class ArmPlant:
         q_next = self.q + qdot * dt_s
         self._check_limits(q_next)
         if self.mode is RobotMode.DYNAMIC and self.sim is not None:
-            result = self.sim.step_dynamic(qdot, dt_s)
+            gravity = self.kin.gravity_torque if self.gravity_compensation else None
+            result = self.sim.step_dynamic(qdot, dt_s, feedforward_Nm=gravity)
+            self.torque_saturated_iterations += int(result.torque_saturated.any())
+            self.peak_torque_demand_ratio = max(self.peak_torque_demand_ratio, result.peak_torque_demand_ratio)
             self._check_limits(result.q)
-            qdot_applied = result.qdot
+            # What the arm did over the period (module docstring), not the servo's state at its end.
+            qdot_applied = (result.q - self.q) / dt_s
+            T_cam_k_cam_k1 = inverse(self._T_world_cam) @ self.kin.camera_pose(result.q)
+            twist_cam = pin.log6(pin.SE3(T_cam_k_cam_k1)).vector / dt_s
             self.q = result.q
-        else:
-            qdot_applied = qdot
-            self.q = q_next
-        return Applied(twist_cam=self._J_cam @ qdot_applied, qdot=qdot_applied, scale=scale)
+            return Applied(twist_cam=twist_cam, qdot=qdot_applied, scale=scale)
+        self.q = q_next
+        return Applied(twist_cam=self._J_cam @ qdot, qdot=qdot, scale=scale)
 
     def halt(self) -> None:
         """Zero joint velocity to the low-level controller, as a safe stop must (the servos then brake)."""
@@ -186,6 +203,9 @@ class ArmPlant:
             if warnings:
                 events.append("MuJoCo warnings: " + ", ".join(f"{k} x{v}" for k, v in sorted(warnings.items())))
         metrics: dict[str, float | int] = {"velocity_saturated_iterations": self.velocity_saturated_iterations}
+        if self.mode is RobotMode.DYNAMIC:
+            metrics["torque_saturated_iterations"] = self.torque_saturated_iterations
+            metrics["peak_torque_demand_ratio"] = self.peak_torque_demand_ratio
         metrics.update(self.source.report())
         return PlantReport(metrics=metrics, events=tuple(events))
 

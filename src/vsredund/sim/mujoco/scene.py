@@ -10,8 +10,11 @@ its pose compares directly with Pinocchio's. MuJoCo cameras look along −z with
 rendering camera ``wrist`` on the same body is the vision frame turned by π about its x axis:
 R_flange_mjcam = R_flange_cam · Rx(π), Rx(π) = diag(1,−1,−1).
 
-Simplifications, on purpose: contacts are disabled (neither Pinocchio nor the servo laws model them, and
-self-collision of the collision meshes would only add spurious forces); the gripper joints named in
+Physics, as a real arm has it: contacts are on (the floor, the target board, the arm's own links); links
+joined by a joint never collide (MuJoCo's parent filter, enforced here: the URDF's adjacent collision meshes
+overlap at every joint); the occluder is a visual stimulus and collides with nothing. No body is gravity
+compensated by MuJoCo: gravity is the controller's business (model-based, MujocoArm.step_dynamic). Each
+joint's velocity servo is force-limited to the URDF's effort limit. The gripper joints named in
 ``locked_joints`` are welded, as in Pinocchio's reduced model.
 """
 
@@ -54,7 +57,7 @@ HOME_KEY = "home"  # keyframe: q_home at rest, servo commands 0
 
 OCCLUDER_BODY, OCCLUDER_GEOM = "occluder", "occluder_disc"  # a mocap disc, parked out of sight by default
 # The occluder (a dark disc, e.g. a hand or a tool passing by) waits 10 cm below the floor, where no camera
-# sees it, until MujocoArm.place_occluder() moves it; without contacts it never touches anything. Not
+# sees it, until MujocoArm.place_occluder() moves it; it collides with nothing. Not
 # farther: the compiled model's extent (hence the renderer's near plane, znear × extent) would grow with it.
 OCCLUDER_PARKED_POS = (0.0, 0.0, -0.1)
 OCCLUDER_HALF_THICKNESS_M = 0.001
@@ -64,16 +67,17 @@ _ROBOT_RGBA = (0.82, 0.83, 0.86, 1.0)
 _HOUSING_RGBA = (0.12, 0.12, 0.14, 1.0)
 _HOUSING_HALF_SIZE_M = (0.02, 0.015, 0.015)  # a small camera body drawn just behind the optical centre
 _CAMERA_SITE_RADIUS_M = 0.005
-# Placeholder gain of the velocity servos: the real kv_i = M_ii(q_home)/τ needs the compiled model and a
-# state, so MujocoArm writes it after compiling.
+# Placeholder gain of the velocity servos: the real kv_i = M_ii(q)/τ needs the compiled model and a state,
+# so MujocoArm writes it after compiling (and at every control period).
 _PLACEHOLDER_KV = 1.0
 
 
 def build_scene(desc: RobotDescription, *, physics_dt_s: float) -> mujoco.MjSpec:
     """The arm of ``desc`` in its scene.xml, with wrist camera, occluder, velocity servos and a home key.
 
-    Every robot body is gravity compensated (body gravcomp), as by a real arm's controller; one velocity
-    actuator ``<joint>_velocity`` per robot joint, in URDF order; contacts off; time step ``physics_dt_s``.
+    One velocity actuator ``<joint>_velocity`` per robot joint, in URDF order, its force limited to the
+    joint's URDF effort limit (MuJoCo's URDF import puts ``<limit effort>`` in the joint's actfrcrange);
+    contacts on, adjacent links excluded; no MuJoCo gravity compensation; time step ``physics_dt_s``.
     """
     try:
         scene = mujoco.MjSpec.from_file(str(desc.scene_path))
@@ -86,16 +90,21 @@ def build_scene(desc: RobotDescription, *, physics_dt_s: float) -> mujoco.MjSpec
     scene.worldbody.add_frame().attach_body(robot.worldbody.first_body(), ROBOT_PREFIX, "")
     for name in body_names:
         body = scene.body(ROBOT_PREFIX + name)
-        body.gravcomp = 1.0
         for geom in body.geoms:
             geom.rgba = _ROBOT_RGBA
     _add_wrist_camera(scene, desc)
     for name in joint_names:
+        effort_Nm = _effort_limit_Nm(desc, scene.joint(ROBOT_PREFIX + name))
         act = scene.add_actuator(name=f"{name}_velocity", target=ROBOT_PREFIX + name, trntype=mujoco.mjtTrn.mjTRN_JOINT)
         act.set_to_velocity(kv=_PLACEHOLDER_KV)
+        act.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
+        act.forcerange = [-effort_Nm, effort_Nm]
     _add_occluder(scene)
     scene.add_key(name=HOME_KEY, qpos=desc.q_home, ctrl=np.zeros(len(joint_names)))
-    scene.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
+    # Contacts on, and the parent filter on whatever scene.xml says: without it every joint is a contact.
+    scene.option.disableflags &= ~(
+        int(mujoco.mjtDisableBit.mjDSBL_CONTACT) | int(mujoco.mjtDisableBit.mjDSBL_FILTERPARENT)
+    )
     scene.option.timestep = physics_dt_s
     return scene
 
@@ -129,7 +138,19 @@ def _add_occluder(scene: mujoco.MjSpec) -> None:
         size=[_OCCLUDER_RADIUS_M, OCCLUDER_HALF_THICKNESS_M, 0.0],
         rgba=_OCCLUDER_RGBA,
         mass=0.0,
+        contype=0,  # a hand or tool passing by in the image, not an obstacle
+        conaffinity=0,
     )
+
+
+def _effort_limit_Nm(desc: RobotDescription, joint: mujoco.MjsJoint) -> float:
+    """|τ|max [N·m] of a joint, from the URDF's ``<limit effort>`` (as MuJoCo's URDF import stores it)."""
+    low, high = (float(v) for v in joint.actfrcrange)
+    if not (high > 0 and low == -high):
+        raise ModelError(
+            f"{desc.urdf_path.name}: joint {joint.name!r} needs a positive <limit effort=...> (got [{low}, {high}] N·m)"
+        )
+    return high
 
 
 def _robot_spec(desc: RobotDescription) -> mujoco.MjSpec:

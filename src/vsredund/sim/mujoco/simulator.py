@@ -1,14 +1,15 @@
 """MujocoArm: the one object owning the compiled model and the MjData of an arm's scene.
 
-It compiles :func:`vsredund.sim.mujoco.scene.build_scene`'s spec, resolves every id once, sets the
-velocity-servo gains, and offers plain arrays to the callers: joint state, camera and target poses, the
-occluder, physics steps, warnings, and the wrist and outside images (through one
+It compiles :func:`vsredund.sim.mujoco.scene.build_scene`'s spec, resolves every id once, keeps the
+velocity-servo gains at the current inertia, and offers plain arrays to the callers: joint state, camera
+and target poses, the occluder, contacts, physics steps, warnings, and the wrist and outside images (through one
 :class:`vsredund.sim.mujoco.render.ArmRenderer`). ``camera_pose()`` is T_world_cam in the VISION
 convention (x right, y down, z forward); ``mujoco_camera_pose()`` is the OpenGL one MuJoCo renders with.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import mujoco
@@ -44,19 +45,28 @@ _PLATE_HALF_THICKNESS_M = 0.00025
 
 @dataclass(frozen=True)
 class StepResult:
-    """State after one control period of :meth:`MujocoArm.step_dynamic`."""
+    """State after one control period of :meth:`MujocoArm.step_dynamic`, and how hard the motors worked."""
 
     q: NDArray[np.float64]  # [rad]
     qdot: NDArray[np.float64]  # [rad/s]
+    torque_saturated: NDArray[np.bool_]  # per joint: the motor torque hit its limit in at least one physics step
+    peak_torque_demand_ratio: float  # max over joints and physics steps of |τ demanded| / τ_max (> 1: clipped)
 
 
 class MujocoArm:
     """The MuJoCo plant of one arm: kinematic set-up, rendering, and velocity-servoed physics.
 
-    ``servo_time_constant_s`` sets each joint's velocity-servo gain kv = M_ii(q_home)/τ, so every joint
-    reaches a new commanded q̇ in a few τ whatever its inertia. Gravity is compensated (body gravcomp), so a
-    constant q̇ is tracked with a small error, like a real arm's joint-velocity interface. ``pretty`` and
-    ``offscreen_samples`` are the render settings of :class:`vsredund.sim.mujoco.render.ArmRenderer`.
+    ``servo_time_constant_s`` sets each joint's velocity-servo gain kv_i = M_ii(q)/τ, recomputed at the start
+    of every control period (:meth:`step_dynamic`), so every joint reaches a new commanded q̇ in a few τ
+    whatever the configuration's inertia. The motor torque of joint i is its servo's plus the feed-forward
+    torque the controller gives (model-based gravity compensation), the sum clipped to the URDF's effort
+    limit, as a real arm's torque-limited joint-velocity interface. ``pretty`` and ``offscreen_samples`` are
+    the render settings of :class:`vsredund.sim.mujoco.render.ArmRenderer`.
+
+    Stability over the workspace: the scenes integrate with ``implicitfast``, which treats the servo's
+    −kv·q̇ implicitly, so the velocity error of a period without load evolves as
+    (M + h·Kv)⁻¹·M per physics step h: for M and Kv = diag(M)/τ symmetric positive definite its eigenvalues
+    lie in (0, 1) at every configuration (tests/sim/test_mujoco_arm.py checks it over random q).
     """
 
     def __init__(
@@ -87,7 +97,10 @@ class MujocoArm:
             )
         self.physics_dt_s = float(m.opt.timestep)
         self._resolve_ids()
-        self.kv: NDArray[np.float64] = self._set_servo_gains(servo_time_constant_s)
+        self.effort_limit_Nm: NDArray[np.float64] = m.actuator_forcerange[: self.n, 1].copy()
+        self.servo_time_constant_s = float(servo_time_constant_s)
+        self.set_q(desc.q_home)
+        self.kv: NDArray[np.float64] = self._update_servo_gains()
         self.pretty = pretty
         self.renderer = ArmRenderer(
             m,
@@ -123,15 +136,30 @@ class MujocoArm:
         self._occluder_mocap = int(m.body_mocapid[find(mujoco.mjtObj.mjOBJ_BODY, OCCLUDER_BODY)])
         self._occluder_geom = find(mujoco.mjtObj.mjOBJ_GEOM, OCCLUDER_GEOM)
 
-    def _set_servo_gains(self, servo_time_constant_s: float) -> NDArray[np.float64]:
-        """Velocity servo gains from the joint-space inertia at home: kv_i = M_ii / τ [N·m·s/rad]."""
-        self.set_q(self.description.q_home)
+    def _update_servo_gains(self) -> NDArray[np.float64]:
+        """Velocity servo gains from the joint-space inertia of the last forward pass (the current q, or one
+        physics step before it after stepping): kv_i = M_ii(q) / τ [N·m·s/rad]."""
         M = np.zeros((self.n, self.n))
         mujoco.mj_fullM(self.model, self.data, M)
-        kv = np.diag(M) / servo_time_constant_s
+        kv = np.diag(M) / self.servo_time_constant_s
         self.model.actuator_gainprm[: self.n, 0] = kv
         self.model.actuator_biasprm[: self.n, 2] = -kv
         return kv
+
+    def joint_inertia(self) -> NDArray[np.float64]:
+        """M(q), n×n [kg·m²], of the last forward pass (MuJoCo's own mass matrix)."""
+        M = np.zeros((self.n, self.n))
+        mujoco.mj_fullM(self.model, self.data, M)
+        return M
+
+    def contacts(self) -> list[tuple[str, str]]:
+        """The (body, body) pairs in contact at the last forward pass, MuJoCo names without the robot prefix."""
+        m, d = self.model, self.data
+
+        def body(geom: int) -> str:
+            return str(m.body(int(m.geom_bodyid[geom])).name).removeprefix(ROBOT_PREFIX)
+
+        return [(body(c.geom[0]), body(c.geom[1])) for c in d.contact[: d.ncon]]
 
     # --- state -----------------------------------------------------------------------------------------
 
@@ -215,16 +243,39 @@ class MujocoArm:
 
     # --- physics ---------------------------------------------------------------------------------------
 
-    def step_dynamic(self, qdot_cmd: NDArray[np.float64], dt_s: float) -> StepResult:
-        """Hold the commanded joint velocity for one control period: round(dt_s / physics_dt_s) steps."""
+    def step_dynamic(
+        self,
+        qdot_cmd: NDArray[np.float64],
+        dt_s: float,
+        feedforward_Nm: Callable[[NDArray[np.float64]], NDArray[np.float64]] | None = None,
+    ) -> StepResult:
+        """Hold the commanded joint velocity for one control period: round(dt_s / physics_dt_s) steps.
+
+        The servo gains are set from M(q) at the period's start. ``feedforward_Nm(q)`` (e.g. the gravity
+        torque g(q) of a model) is evaluated at every physics step, as a joint controller's inner loop would,
+        and enters each actuator as its constant bias, so servo + feed-forward is clipped to the effort limit
+        together. None: no feed-forward (the arm then carries its own weight through the servos' error).
+        """
         n_steps = round(dt_s / self.physics_dt_s)
         if n_steps < 1 or abs(n_steps * self.physics_dt_s - dt_s) > 1e-9:
             raise ValueError(
                 f"control period dt_s={dt_s} must be a positive multiple of the physics step {self.physics_dt_s} s"
             )
+        m, d, n = self.model, self.data, self.n
+        self.kv = self._update_servo_gains()
         self.command_velocity(qdot_cmd)
-        mujoco.mj_step(self.model, self.data, n_steps)
-        return StepResult(q=self.q, qdot=self.qdot)
+        bias = m.actuator_biasprm[:n, 0]  # a view: writing it changes the model's constant actuator term
+        limit = self.effort_limit_Nm
+        saturated = np.zeros(n, dtype=bool)
+        peak_ratio = 0.0
+        for _ in range(n_steps):
+            bias[:] = 0.0 if feedforward_Nm is None else feedforward_Nm(d.qpos[:n])
+            mujoco.mj_step(m, d)
+            # actuator_velocity is the q̇ the step's forces were computed with; actuator_force is after clipping.
+            demand = self.kv * (d.ctrl[:n] - d.actuator_velocity[:n]) + bias
+            peak_ratio = max(peak_ratio, float(np.max(np.abs(demand) / limit)))
+            saturated |= np.abs(d.actuator_force[:n]) >= limit
+        return StepResult(q=self.q, qdot=self.qdot, torque_saturated=saturated, peak_torque_demand_ratio=peak_ratio)
 
     def command_velocity(self, qdot_cmd: NDArray[np.float64]) -> None:
         """Set the joint-velocity servos' command without stepping (e.g. zero on a safe stop)."""
