@@ -137,8 +137,7 @@ class MujocoArm:
         self._occluder_geom = find(mujoco.mjtObj.mjOBJ_GEOM, OCCLUDER_GEOM)
 
     def _update_servo_gains(self) -> NDArray[np.float64]:
-        """Velocity servo gains from the joint-space inertia of the last forward pass (the current q, or one
-        physics step before it after stepping): kv_i = M_ii(q) / τ [N·m·s/rad]."""
+        """Velocity servo gains from the joint-space inertia at the current q: kv_i = M_ii(q) / τ [N·m·s/rad]."""
         M = np.zeros((self.n, self.n))
         mujoco.mj_fullM(self.model, self.data, M)
         kv = np.diag(M) / self.servo_time_constant_s
@@ -147,13 +146,13 @@ class MujocoArm:
         return kv
 
     def joint_inertia(self) -> NDArray[np.float64]:
-        """M(q), n×n [kg·m²], of the last forward pass (MuJoCo's own mass matrix)."""
+        """M(q), n×n [kg·m²] at the current q (MuJoCo's own mass matrix)."""
         M = np.zeros((self.n, self.n))
         mujoco.mj_fullM(self.model, self.data, M)
         return M
 
     def contacts(self) -> list[tuple[str, str]]:
-        """The (body, body) pairs in contact at the last forward pass, MuJoCo names without the robot prefix."""
+        """The (body, body) pairs in contact at the current q, MuJoCo names without the robot prefix."""
         m, d = self.model, self.data
 
         def body(geom: int) -> str:
@@ -275,6 +274,9 @@ class MujocoArm:
             demand = self.kv * (d.ctrl[:n] - d.actuator_velocity[:n]) + bias
             peak_ratio = max(peak_ratio, float(np.max(np.abs(demand) / limit)))
             saturated |= np.abs(d.actuator_force[:n]) >= limit
+        # mj_step leaves poses, M and contacts at the last step's start: bring them to the returned state, so
+        # camera_pose(), contacts(), the images and the next period's gains are those of q_{k+1}.
+        mujoco.mj_forward(m, d)
         return StepResult(q=self.q, qdot=self.qdot, torque_saturated=saturated, peak_torque_demand_ratio=peak_ratio)
 
     def command_velocity(self, qdot_cmd: NDArray[np.float64]) -> None:
