@@ -51,6 +51,7 @@ CHANGED: dict[str, Any] = {
     "secondary.tasks": ["vsredund_test_plugins:side_step"],
     "controller.feature_task": "vsredund_test_plugins:first_point_twice",
     "controller.custom": "vsredund_test_plugins:faster_controller",
+    "robot.gravity_compensation": False,  # varied in the dynamic mode, the only one where it acts
 }
 ARMS = ("panda", "ur5")
 # Keys that act only once a joint is deep in its band, late in the run: varied over the whole run.
@@ -73,6 +74,8 @@ def _base(plant: str, key: str) -> Scenario:
     overrides: dict[str, Any] = {} if key in LATE else {"max_iterations": 3 if rendered else 30}
     if plant in ARMS:
         overrides["vision.features"] = features.value
+        if key == "robot.gravity_compensation":
+            overrides["robot.mode"] = "dynamic"
     return scenario.with_(overrides)
 
 

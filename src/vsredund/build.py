@@ -279,6 +279,7 @@ def build_arm_loop(scenario: Scenario) -> ServoLoop:
         sim=sim,
         max_linear_speed=scenario.max_linear_speed,
         max_angular_speed_rad=scenario.max_angular_speed_rad,
+        gravity_compensation=scenario.robot.gravity_compensated,
     )
     tasks = secondary_tasks(scenario, kin.q_min, kin.q_max)
     return _servo_loop(scenario, plant, s_star, Z_star, tasks, extra_metrics)
