@@ -15,6 +15,7 @@ from vsredund.config import DepthChoice, DesiredSource, FeatureSource, JointLimi
 from vsredund.config.enums import Antialiasing
 from vsredund.control.controller import RedundancyController
 from vsredund.control.joint_limits import GradientJointLimitAvoidance, IterativeJointLimitAvoidance
+from vsredund.control.obstacles import ObstacleAvoidance
 from vsredund.control.secondary import ConstantJointVelocity, ConstantTwist, SecondaryTask
 from vsredund.errors import ScenarioError, UnreachableError
 from vsredund.plant import Plant
@@ -27,6 +28,7 @@ from vsredund.vision.tasks import PointFeatureTask
 if TYPE_CHECKING:  # adapters imported lazily below: a free-camera build never loads them
     from vsredund.robot.kinematics import ArmKinematics
     from vsredund.sim.mujoco import MujocoArm
+    from vsredund.sim.mujoco.scene import ObstacleGeom
     from vsredund.vision.camera import PinholeCamera
     from vsredund.vision.source import FeatureSource as FeatureSourceContract
 
@@ -65,6 +67,17 @@ def secondary_tasks(
                     max_correction_rad_s=math.inf if jl.max_correction is None else jl.max_correction,
                 )
             )
+    oa = scenario.obstacle_avoidance
+    if oa is not None:
+        tasks.append(
+            ObstacleAvoidance(
+                oa.d_safe,
+                oa.d_critical,
+                lambda_tune=oa.lambda_tune,
+                recovery_gain_per_s=oa.recovery_gain,
+                pivot_floor=oa.pivot_floor,
+            )
+        )
     return tasks
 
 
@@ -224,7 +237,7 @@ def build_arm_loop(scenario: Scenario) -> ServoLoop:
 
     sim = None
     rendered = scenario.features is FeatureSource.RENDERED
-    if scenario.robot.mode is RobotMode.DYNAMIC or rendered:
+    if scenario.robot.mode is RobotMode.DYNAMIC or rendered or scenario.obstacles:
         from vsredund.sim.mujoco import MujocoArm
 
         samples = None
@@ -233,7 +246,7 @@ def build_arm_loop(scenario: Scenario) -> ServoLoop:
             from vsredund.vision.rendered import MSAA_SAMPLES
 
             samples = MSAA_SAMPLES if scenario.vision.antialiasing is Antialiasing.MSAA else 0
-        sim = MujocoArm(kin.description, offscreen_samples=samples)
+        sim = MujocoArm(kin.description, offscreen_samples=samples, obstacles=_obstacle_geoms(scenario))
         sim.set_target(T_world_target, scenario.target.side_m)
     source: FeatureSourceContract = AnalyticFeatures(corners)
     extra_metrics: dict[str, float] = {}
@@ -242,9 +255,31 @@ def build_arm_loop(scenario: Scenario) -> ServoLoop:
         source, s_star, Z_star, camera = _rendered_source(
             scenario, kin, sim, corners, T_world_target, T_cam_target_goal, s_star, Z_star, q_start, extra_metrics
         )
-    plant = ArmPlant(kin, q_start, T_world_target, source, corners, camera, mode=scenario.robot.mode, sim=sim)
+    distances = None
+    if scenario.obstacles and sim is not None:
+        from vsredund.sim.mujoco.distances import ObstacleDistances
+
+        distances = ObstacleDistances(sim)
+    plant = ArmPlant(
+        kin, q_start, T_world_target, source, corners, camera, mode=scenario.robot.mode, sim=sim, obstacles=distances
+    )
     tasks = secondary_tasks(scenario, kin.q_min, kin.q_max)
     return _servo_loop(scenario, plant, s_star, Z_star, tasks, extra_metrics)
+
+
+def _obstacle_geoms(scenario: Scenario) -> list[ObstacleGeom]:
+    """The scenario's [[obstacles]] as scene geoms (pose (t [m], θu [deg]) in the world, velocity [m/s])."""
+    from vsredund.sim.mujoco.scene import ObstacleGeom
+
+    return [
+        ObstacleGeom(
+            shape=o.shape.value,
+            size_m=o.size,
+            T_world_obstacle=pose_from_vector(np.array(o.pose)),
+            velocity_world_m_s=(0.0, 0.0, 0.0) if o.velocity is None else (o.velocity[0], o.velocity[1], o.velocity[2]),
+        )
+        for o in scenario.obstacles
+    ]
 
 
 def _rendered_source(

@@ -17,7 +17,8 @@ from typing import TYPE_CHECKING, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
-if TYPE_CHECKING:  # a type only: the contract does not depend on the vision layer at run time
+if TYPE_CHECKING:  # types only: the contract depends on neither the vision nor the control layer at run time
+    from vsredund.control.secondary import Proximity
     from vsredund.vision.camera import PinholeCamera
 
 __all__ = [
@@ -45,6 +46,7 @@ class Measurement:
     T_world_cam: NDArray[np.float64] | None = None
     image: NDArray[np.uint8] | None = None  # the camera frame the features came from, when rendered
     corners_px: NDArray[np.float64] | None = None  # detected corners (4×2 px), when rendered
+    proximity: Proximity | None = None  # robot–obstacle distances and their Jacobians, where there are obstacles
 
 
 @dataclass(frozen=True)

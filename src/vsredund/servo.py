@@ -18,7 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vsredund.control.controller import ControlStep
-from vsredund.control.secondary import SecondaryTask
+from vsredund.control.secondary import Proximity, SecondaryTask
 from vsredund.errors import ServoStop
 from vsredund.plant import Applied, Measurement, Plant, PlantInfo
 from vsredund.trajectory import Trajectory, TrajectoryRecorder
@@ -39,6 +39,7 @@ class Controller(Protocol):
         J: NDArray[np.float64],
         q: NDArray[np.float64] | None = None,
         J_cam: NDArray[np.float64] | None = None,
+        proximity: Proximity | None = None,
     ) -> ControlStep: ...
 
 
@@ -110,7 +111,7 @@ class ServoLoop:
         L = self.task.compute_jacobian(m)
         J = L if m.J_cam is None else L @ m.J_cam
         e = self.task.compute_error(m)
-        step = self.controller.compute(e, J, m.q, m.J_cam)
+        step = self.controller.compute(e, J, m.q, m.J_cam, m.proximity)
         if k == 0:
             self._divergence_bound = self.divergence_factor * max(step.error_norm, 1e-3)
         time_s = k * self.dt_s

@@ -12,6 +12,7 @@ __all__ = [
     "GainSchedule",
     "JointLimitTask",
     "Law",
+    "ObstacleShape",
     "PlantKind",
     "Projector",
     "RobotMode",
@@ -85,3 +86,11 @@ class Antialiasing(StrEnum):
 class JointLimitTask(StrEnum):
     ITERATIVE = "iterative"  # Marey & Chaumette's bands (Chaumette & Marchand 2001)
     GRADIENT = "gradient"  # Liégeois' gradient projection
+
+
+class ObstacleShape(StrEnum):
+    """An [[obstacles]] entry's MuJoCo geom; ``size`` is read as MuJoCo reads it for that type."""
+
+    SPHERE = "sphere"  # size = [radius]
+    BOX = "box"  # size = [half-x, half-y, half-z]
+    CAPSULE = "capsule"  # size = [radius, half-length] along the obstacle's z axis

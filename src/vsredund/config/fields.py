@@ -138,6 +138,8 @@ def type_text(tp: Any) -> str:
         text = "true | false"
     elif tp == Vec6:
         text = "6 numbers"
+    elif typing.get_origin(tp) is tuple and _section_items(tp) is not None:
+        text = "array of tables"
     elif typing.get_origin(tp) is tuple:
         text = "list of numbers"
     else:
@@ -174,6 +176,8 @@ def _coerce(where: str, tp: Any, value: Any) -> Any:
         if not _finite_number(value):
             raise ConfigError(f"{where} must be a finite number, got {value!r}")
         return float(value)
+    if typing.get_origin(tp) is tuple and _section_items(tp) is not None:
+        return _coerce_sections(where, _section_items(tp), value)
     if typing.get_origin(tp) is tuple:
         six = tp == Vec6
         ok = isinstance(value, list | tuple) and all(_finite_number(v) for v in value)
@@ -188,6 +192,32 @@ def _coerce(where: str, tp: Any, value: Any) -> Any:
             return tp.from_mapping(value)
         raise ConfigError(f"{where} must be a table, got {_short(value)}")
     raise TypeError(f"unsupported config type {tp!r} for {where}")  # a declaration bug, not user input
+
+
+def _section_items(tp: Any) -> Any:
+    """The Section type T of ``tuple[T, ...]`` (an array of tables, ``[[name]]`` in TOML), else None."""
+    args = typing.get_args(tp)
+    if len(args) == 2 and args[1] is Ellipsis and isinstance(args[0], type) and issubclass(args[0], Section):
+        return args[0]
+    return None
+
+
+def _coerce_sections(where: str, item: Any, value: Any) -> tuple[Any, ...]:
+    """An array of tables as a tuple of validated sections; each error names the entry (``[[obstacles]] #2``)."""
+    if not isinstance(value, list | tuple):
+        raise ConfigError(f"{where} must be an array of tables ([[{item.TABLE}]] entries), got {_short(value)}")
+    out = []
+    for i, entry in enumerate(value):
+        if isinstance(entry, item):
+            out.append(entry)
+        elif isinstance(entry, Mapping):
+            try:
+                out.append(item.from_mapping(entry))
+            except ConfigError as exc:
+                raise ConfigError(f"{where} #{i}: {exc}") from None
+        else:
+            raise ConfigError(f"{where} #{i} must be a table, got {_short(entry)}")
+    return tuple(out)
 
 
 def _must(rng: Range, key: str) -> str:
@@ -270,7 +300,7 @@ def describe(cls: type[Section]) -> list[tuple[str, str, str, str, str]]:
     for f in _settings(cls):
         tp = hints[f.name]
         inner, _ = _strip_optional(tp)
-        if isinstance(inner, type) and issubclass(inner, Section):
+        if (isinstance(inner, type) and issubclass(inner, Section)) or _section_items(inner) is not None:
             continue
         if f.metadata.get("required"):
             default = "required"

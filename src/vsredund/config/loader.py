@@ -22,7 +22,7 @@ __all__ = [
     "scenarios_dir",
 ]
 
-TABLES = ("target", "camera", "controller", "robot", "vision", "secondary", "joint_limits")
+TABLES = ("target", "camera", "controller", "robot", "vision", "secondary", "joint_limits", "obstacle_avoidance")
 _ARM_TABLES = ("robot", "vision")
 
 

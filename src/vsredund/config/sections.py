@@ -7,7 +7,9 @@
       ├── secondary    [secondary]     constant twist / joint velocity g
       ├── robot        [robot]         arms: start configuration, kinematic or dynamic
       ├── vision       [vision]        arms: rendered or analytic features, image corruption
-      └── joint_limits [joint_limits]  arms: joint-limit avoidance (optional)
+      ├── joint_limits [joint_limits]  arms: joint-limit avoidance (optional)
+      ├── obstacles    [[obstacles]]   arms: obstacle geoms, static or moving (an array of tables)
+      └── obstacle_avoidance [obstacle_avoidance]  arms: the task keeping the robot away from them (optional)
 
 Values keep the units of the files (poses (t [m], θu [deg]), twists (m/s, deg/s)); the few conversions the
 loop needs are properties, computed the one way the code always has (runs stay bit-identical).
@@ -30,6 +32,7 @@ from vsredund.config.enums import (
     GainSchedule,
     JointLimitTask,
     Law,
+    ObstacleShape,
     PlantKind,
     Projector,
     RobotMode,
@@ -41,6 +44,8 @@ __all__ = [
     "CameraConfig",
     "ControllerConfig",
     "JointLimitsConfig",
+    "ObstacleAvoidanceConfig",
+    "ObstacleConfig",
     "RobotConfig",
     "Scenario",
     "SecondaryConfig",
@@ -176,6 +181,58 @@ class JointLimitsConfig(Section):
     gain: float = setting(1.0, "gradient: g = -gain * grad h", unit="rad/s", valid=POSITIVE)
 
 
+_SIZES = {
+    ObstacleShape.SPHERE: "[radius]",
+    ObstacleShape.BOX: "[hx, hy, hz]",
+    ObstacleShape.CAPSULE: "[radius, half_length]",
+}
+
+
+@dataclass(frozen=True)
+class ObstacleConfig(Section):
+    """One obstacle (arms): a MuJoCo geom in the world, static or translating at a constant velocity."""
+
+    TABLE = "obstacles"
+    shape: ObstacleShape = setting(None, "geom type: sphere, box or capsule (axis along its z)", required=True)
+    size: tuple[float, ...] = setting(
+        None, "sphere [radius], box [hx, hy, hz] half-sizes, capsule [radius, half_length]", unit="m", required=True
+    )
+    pose: Vec6 = setting(None, "pose in the world frame at t = 0", unit="m, deg", required=True)
+    velocity: tuple[float, ...] | None = setting(
+        None, "moving obstacle: constant translation velocity in the world frame (3 numbers)", unit="m/s"
+    )
+
+    def check(self) -> None:
+        expected = len(_SIZES[self.shape].split(","))
+        if len(self.size) != expected or min(self.size) <= 0:
+            self.fail(
+                "size",
+                f"of a {self.shape.value} must be {expected} positive numbers {_SIZES[self.shape]} [m], "
+                f"got {list(self.size)}",
+            )
+        if self.velocity is not None and len(self.velocity) != 3:
+            self.fail("velocity", f"must be 3 numbers (vx, vy, vz) [m/s], got {list(self.velocity)}")
+
+
+@dataclass(frozen=True)
+class ObstacleAvoidanceConfig(Section):
+    """Obstacle avoidance (arms), a secondary task summed with the others before projection: every robot
+    link and the camera kept farther than d_safe from every [[obstacles]] entry, never closer than d_critical."""
+
+    TABLE = "obstacle_avoidance"
+    d_safe: float = setting(0.08, "activation distance: the task acts below it", unit="m", valid=POSITIVE)
+    d_critical: float = setting(0.03, "the distance never to cross; 0 < d_critical < d_safe", unit="m", valid=POSITIVE)
+    lambda_tune: float = setting(0.7, "push-back speed factor", valid=Range(0.0, 1.0, high_included=True))
+    recovery_gain: float = setting(1.0, "pull-back gain below d_critical", unit="1/s", valid=POSITIVE)
+    pivot_floor: float = setting(
+        1e-2, "a pair whose escape direction P passes less than this is not free", valid=Range(0.0, 1.0)
+    )
+
+    def check(self) -> None:
+        if not self.d_critical < self.d_safe:
+            self.fail("d_critical", f"must be < d_safe, got d_critical = {self.d_critical}, d_safe = {self.d_safe}")
+
+
 _ARM_ONLY = "only applies to arm plants (panda, ur5)"
 
 
@@ -204,6 +261,8 @@ class Scenario(Section):
     robot: RobotConfig = field(default_factory=RobotConfig)
     vision: VisionConfig = field(default_factory=VisionConfig)
     joint_limits: JointLimitsConfig | None = None
+    obstacles: tuple[ObstacleConfig, ...] = ()
+    obstacle_avoidance: ObstacleAvoidanceConfig | None = None
     path: Any = internal()  # the file it was read from (a Path), None when built in code
 
     def check(self) -> None:
@@ -218,9 +277,13 @@ class Scenario(Section):
                 ("[secondary] joint_velocity", self.secondary.joint_velocity),
                 ("[target] pose", self.target.pose),
                 ("[joint_limits]", self.joint_limits),
+                ("[[obstacles]]", self.obstacles or None),
+                ("[obstacle_avoidance]", self.obstacle_avoidance),
             ):
                 if value is not None:
                     raise ConfigError(f"{where} {_ARM_ONLY}")
+        if self.obstacle_avoidance is not None and not self.obstacles:
+            raise ConfigError("[obstacle_avoidance] needs at least one [[obstacles]] entry to avoid")
         if self.features is not FeatureSource.RENDERED:
             needs_image = (
                 ("[controller] depth = 'estimated'", self.controller.depth is DepthChoice.ESTIMATED),

@@ -27,7 +27,7 @@ from vsredund.control.projectors import (
     norm_projector_from,
     switched_projector,
 )
-from vsredund.control.secondary import SecondaryTask, TaskContext, combined_velocity
+from vsredund.control.secondary import Proximity, SecondaryTask, TaskContext, combined_velocity
 from vsredund.control.switching import switch_weight
 
 
@@ -59,8 +59,10 @@ class RedundancyController:
         J: NDArray[np.float64],
         q: NDArray[np.float64] | None = None,
         J_cam: NDArray[np.float64] | None = None,
+        proximity: Proximity | None = None,
     ) -> ControlStep:
-        """One evaluation of q̇ = q̇_main + P g for error e (k) and task Jacobian J (k×n)."""
+        """One evaluation of q̇ = q̇_main + P g for error e (k) and task Jacobian J (k×n); ``proximity`` (the
+        plant's robot–obstacle distances) is passed on to the secondary tasks."""
         e = as_vector(e, "e")
         J = as_matrix(J, "J", rows=e.shape[0])
         cfg = self.config
@@ -103,7 +105,8 @@ class RedundancyController:
         g = None
         if self.tasks:
             q_vec = np.zeros(n) if q is None else q
-            g = combined_velocity(self.tasks, TaskContext(q=q_vec, J_cam=J_cam, qdot_main=qdot_main, projector=P))
+            ctx = TaskContext(q=q_vec, J_cam=J_cam, qdot_main=qdot_main, projector=P, proximity=proximity)
+            g = combined_velocity(self.tasks, ctx)
         qdot_secondary = np.zeros(n) if g is None else P @ g
         return ControlStep(
             qdot=qdot_main + qdot_secondary,

@@ -34,7 +34,7 @@ from vsredund.control.secondary import TaskContext
 
 # ViSP's transition sigmoid is 1 / (1 + exp(−12·x + 6)) over the critical band, x ∈ [0, 1]: steepness 12,
 # centred at x = 1/2. It equals 0.0025 at x = 0 and 0.9975 at x = 1, so ViSP's correction jumps by
-# 0.25 % at both edges; we rescale it to be exactly 0 and 1 there (see _transition), keeping its shape.
+# 0.25 % at both edges; we rescale it to be exactly 0 and 1 there (see transition), keeping its shape.
 _SIGMOID_STEEPNESS = 12.0
 
 
@@ -201,7 +201,7 @@ _SIG_LO = float(_sigmoid(-_SIGMOID_STEEPNESS / 2))
 _SIG_HI = float(_sigmoid(_SIGMOID_STEEPNESS / 2))
 
 
-def _transition(x: NDArray[np.float64]) -> NDArray[np.float64]:
+def transition(x: NDArray[np.float64]) -> NDArray[np.float64]:
     """λ_l(x) for x = position in the critical band (0 at q_l0, 1 at q_l1), clipped to [0, 1].
 
     ViSP's sigmoid 1/(1 + exp(−12x + 6)), affinely rescaled to be exactly 0 at x = 0 and 1 at x = 1, so
@@ -211,7 +211,7 @@ def _transition(x: NDArray[np.float64]) -> NDArray[np.float64]:
     return (_sigmoid(_SIGMOID_STEEPNESS * (xc - 0.5)) - _SIG_LO) / (_SIG_HI - _SIG_LO)
 
 
-def _transition_inverse(value: float) -> float:
+def transition_inverse(value: float) -> float:
     """x such that λ_l(x) = value, for 0 < value < 1."""
     sig = _SIG_LO + value * (_SIG_HI - _SIG_LO)
     return 0.5 + math.log(sig / (1.0 - sig)) / _SIGMOID_STEEPNESS
@@ -342,7 +342,7 @@ class IterativeJointLimitAvoidance:
     @property
     def stop_fraction(self) -> float:
         """x*: depth into the critical band where λ_l = 1/(1 + λ_tune), i.e. the main task is cancelled."""
-        return _transition_inverse(1.0 / (1.0 + self.lambda_tune))
+        return transition_inverse(1.0 / (1.0 + self.lambda_tune))
 
     @property
     def stop_min_rad(self) -> NDArray[np.float64]:
@@ -369,7 +369,7 @@ class IterativeJointLimitAvoidance:
         side = np.where(q_rad < low, -1.0, np.where(q_rad > high, 1.0, 0.0))
         # depth into the critical band, in units of its width; only one side can be positive (ρ < 0.5)
         depth = np.maximum(low - q_rad, q_rad - high) / band
-        lam_l = np.where(side != 0.0, _transition(depth), 0.0)
+        lam_l = np.where(side != 0.0, transition(depth), 0.0)
         towards = np.where(side * qdot_main_rad_s > 0.0, qdot_main_rad_s, 0.0)  # continuous in q̇_main
         overshoot_rad = np.maximum(depth - 1.0, 0.0) * band  # distance beyond q_l1, ≥ 0
         t = -(1.0 + self.lambda_tune) * lam_l * towards - side * self.recovery_gain_per_s * overshoot_rad

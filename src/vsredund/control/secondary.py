@@ -21,6 +21,21 @@ from vsredund.control.linalg import pinv
 
 
 @dataclass(frozen=True)
+class Proximity:
+    """Distances from the robot to the obstacles near it, as the plant measured them (pairs i = 1..m).
+
+    For pair i (one robot geom, one obstacle) the distance d_i changes as ḋ_i = a_i·q̇ + drift_i, with
+    a_i = n_iᵀ J_i: n_i the unit normal from the obstacle's nearest point to the robot's, J_i the 3×n
+    Jacobian of the robot's nearest point (world frame), drift_i = −n_iᵀ v_obstacle_i.
+    """
+
+    distance_m: NDArray[np.float64]  # m, signed (≤ 0: touching)
+    distance_jacobian: NDArray[np.float64]  # m×n rows a_i [m/rad]
+    drift_m_s: NDArray[np.float64]  # m, the obstacles' own contribution to ḋ [m/s]
+    labels: tuple[str, ...] = ()  # "link / obstacle #k" per pair, for messages
+
+
+@dataclass(frozen=True)
 class TaskContext:
     """What one iteration offers a secondary task. Arrays are read-only views, never mutated."""
 
@@ -28,6 +43,7 @@ class TaskContext:
     J_cam: NDArray[np.float64] | None  # 6×n joint velocity -> camera twist (camera frame); None: free camera
     qdot_main: NDArray[np.float64]  # n, main-task joint velocity of this iteration
     projector: NDArray[np.float64]  # n×n, the projector that will filter g
+    proximity: Proximity | None = None  # robot–obstacle distances, where the plant has obstacles
 
 
 class SecondaryTask(Protocol):

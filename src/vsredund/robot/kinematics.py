@@ -8,6 +8,7 @@ Frame and joint ids are resolved once in ``__init__``; the per-iteration methods
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -65,6 +66,7 @@ class ArmKinematics:
         self.camera_frame_id: int = model.addFrame(camera)
         self.model = model
         self.data = model.createData()
+        self._link_frames: dict[str, int] = {}  # URDF link name -> BODY frame id, resolved on first use
 
         self.n: int = model.nq
         self.joint_names: tuple[str, ...] = tuple(model.names[1:])
@@ -128,3 +130,33 @@ class ArmKinematics:
         from vsredund.robot.ik import solve_ik  # ik imports this module; not a per-iteration import
 
         return solve_ik(self, T_world_cam_goal, self.q_home if q_seed is None else q_seed, **options)
+
+    def point_jacobians(
+        self, q: NDArray[np.float64], links: Sequence[str], points_world: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
+        """m×3×n Jacobians of points fixed to links (URDF names) at ``points_world`` [m]: ṗ = J q̇ (world).
+
+        From each link frame's LOCAL_WORLD_ALIGNED Jacobian (v_o, ω): ṗ = v_o + ω × (p − o)."""
+        pin.computeJointJacobians(self.model, self.data, q)  # also runs forward kinematics
+        out = np.zeros((len(links), 3, self.n))
+        for i, link in enumerate(links):
+            fid = self._link_frame(link)
+            o = pin.updateFramePlacement(self.model, self.data, fid).translation
+            J = pin.getFrameJacobian(self.model, self.data, fid, pin.LOCAL_WORLD_ALIGNED)
+            r = np.asarray(points_world[i]) - o
+            out[i] = J[:3] - _skew(r) @ J[3:]
+        return out
+
+    def _link_frame(self, link: str) -> int:
+        fid = self._link_frames.get(link)
+        if fid is None:
+            fid = self.model.getFrameId(link, pin.FrameType.BODY)
+            if fid >= self.model.nframes:
+                raise ModelError(f"{self.description.name}: no link {link!r} in the Pinocchio model")
+            self._link_frames[link] = fid
+        return fid
+
+
+def _skew(r: NDArray[np.float64]) -> NDArray[np.float64]:
+    """[r]× such that [r]× w = r × w."""
+    return np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])

@@ -12,7 +12,10 @@ images + corner detection in :mod:`vsredund.vision`), so the measurement step ca
 
 Safety, enforced here and recorded: the joint-velocity limits of the URDF are met by scaling the whole
 q̇ (its direction kept); a command that would take a joint past a position limit within the period is
-never applied — the run stops with the joint's name and limit.
+never applied — the run stops with the joint's name and limit. With obstacles (``obstacles``, MuJoCo's
+distance queries), every measurement carries the robot–obstacle distances and their Jacobians
+(:class:`vsredund.control.secondary.Proximity`), and a command after which a robot geom would touch an
+obstacle (distance ≤ 0) is never applied either: the run stops naming the link and the obstacle.
 """
 
 from __future__ import annotations
@@ -24,6 +27,7 @@ import pinocchio as pin  # the arm's kinematics are Pinocchio's anyway (ArmKinem
 from numpy.typing import NDArray
 
 from vsredund.config.enums import RobotMode
+from vsredund.control.secondary import Proximity
 from vsredund.errors import ServoStop
 from vsredund.plant import Applied, JointInfo, LinkMesh, Measurement, PlantInfo, PlantReport
 from vsredund.spatial import inverse
@@ -33,6 +37,7 @@ from vsredund.vision.source import Features, FeatureSource
 if TYPE_CHECKING:
     from vsredund.robot.kinematics import ArmKinematics
     from vsredund.sim.mujoco import MujocoArm
+    from vsredund.sim.mujoco.distances import ObstacleDistances
     from vsredund.vision.camera import PinholeCamera
 
 
@@ -106,6 +111,7 @@ class ArmPlant:
         camera: PinholeCamera | None = None,
         mode: RobotMode = RobotMode.KINEMATIC,
         sim: MujocoArm | None = None,
+        obstacles: ObstacleDistances | None = None,
     ) -> None:
         mode = RobotMode(mode)
         if mode is RobotMode.DYNAMIC and sim is None:
@@ -120,6 +126,11 @@ class ArmPlant:
         self.q_min, self.q_max, self.qdot_max = kinematics.q_min, kinematics.q_max, kinematics.qdot_max
         self._J_cam = np.zeros((6, self.n_dof))
         self.velocity_saturated_iterations = 0
+        self.obstacles = obstacles
+        self.time_s = 0.0  # the plant's clock: moving obstacles are placed at it
+        self.min_obstacle_distance_m = np.inf
+        # the proximity at (q, time) computed by apply()'s collision check, reused by the next measure()
+        self._proximity_cache: tuple[NDArray[np.float64], float, Proximity] | None = None
         self._info = PlantInfo(
             n_dof=self.n_dof,
             corners_target_m=corners_target,
@@ -137,6 +148,7 @@ class ArmPlant:
         T_world_cam, J_cam = self.kin.camera_pose_and_jacobian(q)
         self._J_cam = J_cam
         T_cam_target = inverse(T_world_cam) @ self.T_world_target
+        proximity = self._proximity(q, self.time_s)
         f = self.source.features(q, T_cam_target)
         return Measurement(
             s=f.s,
@@ -147,6 +159,7 @@ class ArmPlant:
             T_world_cam=T_world_cam,
             image=f.image,
             corners_px=f.corners_px,
+            proximity=proximity,
         )
 
     def info(self) -> PlantInfo:
@@ -165,11 +178,14 @@ class ArmPlant:
         if self.mode is RobotMode.DYNAMIC and self.sim is not None:
             result = self.sim.step_dynamic(qdot, dt_s)
             self._check_limits(result.q)
+            self._proximity(result.q, self.time_s + dt_s)  # after the fact: physics cannot be undone
             qdot_applied = result.qdot
             self.q = result.q
         else:
+            self._proximity(q_next, self.time_s + dt_s, applying=True)
             qdot_applied = qdot
             self.q = q_next
+        self.time_s += dt_s
         return Applied(twist_cam=self._J_cam @ qdot_applied, qdot=qdot_applied, scale=scale)
 
     def halt(self) -> None:
@@ -186,8 +202,47 @@ class ArmPlant:
             if warnings:
                 events.append("MuJoCo warnings: " + ", ".join(f"{k} x{v}" for k, v in sorted(warnings.items())))
         metrics: dict[str, float | int] = {"velocity_saturated_iterations": self.velocity_saturated_iterations}
+        if self.obstacles is not None:
+            # smallest robot–obstacle distance measured over the run [m], saturated at the query's distmax
+            metrics["min_obstacle_distance"] = float(min(self.min_obstacle_distance_m, self.obstacles.distmax_m))
         metrics.update(self.source.report())
         return PlantReport(metrics=metrics, events=tuple(events))
+
+    def _proximity(self, q: NDArray[np.float64], time_s: float, *, applying: bool = False) -> Proximity | None:
+        """Robot–obstacle distances at (q, time_s) with their Jacobians ḋ = a·q̇ + drift, or None without
+        obstacles; raises ServoStop when a robot geom touches an obstacle (``applying``: the command that
+        would lead there is not applied)."""
+        if self.obstacles is None:
+            return None
+        cache = self._proximity_cache
+        if cache is not None and cache[1] == time_s and np.array_equal(cache[0], q):
+            proximity = cache[2]
+        else:
+            proximity = self._measure_proximity(self.obstacles, q, time_s)
+            self._proximity_cache = (q.copy(), time_s, proximity)
+        if proximity.distance_m.size:
+            i = int(np.argmin(proximity.distance_m))
+            d_min = float(proximity.distance_m[i])
+            if not applying:  # a refused command's state is never reached: it is not a measured distance
+                self.min_obstacle_distance_m = min(self.min_obstacle_distance_m, d_min)
+            if d_min <= 0.0:
+                what = "; command not applied" if applying else ""
+                raise ServoStop(f"collision: {proximity.labels[i]} touch (distance {d_min:.4f} m <= 0){what}")
+        return proximity
+
+    def _measure_proximity(self, obstacles: ObstacleDistances, q: NDArray[np.float64], time_s: float) -> Proximity:
+        pairs = obstacles.query(q, time_s)
+        offset = pairs.point_robot_world - pairs.point_obstacle_world
+        length = np.linalg.norm(offset, axis=1)
+        # unit normal from the obstacle to the robot; zero where the two points coincide (touching)
+        normal = np.divide(offset, length[:, None], out=np.zeros_like(offset), where=length[:, None] > 0.0)
+        J = self.kin.point_jacobians(q, pairs.links, pairs.point_robot_world)
+        return Proximity(
+            distance_m=pairs.distance_m,
+            distance_jacobian=np.einsum("ik,ikn->in", normal, J),
+            drift_m_s=-np.einsum("ik,ik->i", normal, pairs.velocity_obstacle_world),
+            labels=tuple(f"link {link} and obstacle #{k}" for link, k in zip(pairs.links, pairs.obstacle, strict=True)),
+        )
 
     def _check_limits(self, q: NDArray[np.float64]) -> None:
         below = q < self.q_min

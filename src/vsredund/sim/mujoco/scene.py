@@ -18,6 +18,8 @@ self-collision of the collision meshes would only add spurious forces); the grip
 from __future__ import annotations
 
 import re
+from collections.abc import Sequence
+from dataclasses import dataclass
 
 import mujoco
 import numpy as np
@@ -32,6 +34,8 @@ from vsredund.vision.camera import R_VISION_MJCAM
 __all__ = [
     "CAMERA_SITE",
     "HOME_KEY",
+    "OBSTACLE_BODY",
+    "OBSTACLE_GEOM",
     "OCCLUDER_BODY",
     "OCCLUDER_GEOM",
     "OCCLUDER_HALF_THICKNESS_M",
@@ -42,6 +46,7 @@ __all__ = [
     "TARGET_PLATE",
     "TARGET_SQUARE",
     "WRIST_CAMERA",
+    "ObstacleGeom",
     "build_scene",
 ]
 
@@ -69,8 +74,29 @@ _CAMERA_SITE_RADIUS_M = 0.005
 _PLACEHOLDER_KV = 1.0
 
 
-def build_scene(desc: RobotDescription, *, physics_dt_s: float) -> mujoco.MjSpec:
-    """The arm of ``desc`` in its scene.xml, with wrist camera, occluder, velocity servos and a home key.
+OBSTACLE_BODY, OBSTACLE_GEOM = "obstacle_{}", "obstacle_{}_geom"  # per [[obstacles]] entry, by index
+_OBSTACLE_RGBA = (0.85, 0.35, 0.2, 1.0)
+_OBSTACLE_TYPES = {
+    "sphere": mujoco.mjtGeom.mjGEOM_SPHERE,
+    "box": mujoco.mjtGeom.mjGEOM_BOX,
+    "capsule": mujoco.mjtGeom.mjGEOM_CAPSULE,
+}
+
+
+@dataclass(frozen=True)
+class ObstacleGeom:
+    """One obstacle of the scene: a mocap body (so that it can move) with one geom of MuJoCo's ``shape``."""
+
+    shape: str  # "sphere" | "box" | "capsule"
+    size_m: tuple[float, ...]  # MuJoCo's size of that type: radius / half-sizes / (radius, half-length)
+    T_world_obstacle: np.ndarray  # 4×4, at t = 0
+    velocity_world_m_s: tuple[float, float, float] = (0.0, 0.0, 0.0)  # constant translation
+
+
+def build_scene(
+    desc: RobotDescription, *, physics_dt_s: float, obstacles: Sequence[ObstacleGeom] = ()
+) -> mujoco.MjSpec:
+    """The arm of ``desc`` in its scene.xml, with wrist camera, occluder, obstacles, velocity servos and a home key.
 
     Every robot body is gravity compensated (body gravcomp), as by a real arm's controller; one velocity
     actuator ``<joint>_velocity`` per robot joint, in URDF order; contacts off; time step ``physics_dt_s``.
@@ -94,6 +120,8 @@ def build_scene(desc: RobotDescription, *, physics_dt_s: float) -> mujoco.MjSpec
         act = scene.add_actuator(name=f"{name}_velocity", target=ROBOT_PREFIX + name, trntype=mujoco.mjtTrn.mjTRN_JOINT)
         act.set_to_velocity(kv=_PLACEHOLDER_KV)
     _add_occluder(scene)
+    for i, obstacle in enumerate(obstacles):
+        _add_obstacle(scene, i, obstacle)
     scene.add_key(name=HOME_KEY, qpos=desc.q_home, ctrl=np.zeros(len(joint_names)))
     scene.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
     scene.option.timestep = physics_dt_s
@@ -130,6 +158,20 @@ def _add_occluder(scene: mujoco.MjSpec) -> None:
         rgba=_OCCLUDER_RGBA,
         mass=0.0,
     )
+
+
+def _add_obstacle(scene: mujoco.MjSpec, index: int, obstacle: ObstacleGeom) -> None:
+    """A mocap body at the obstacle's pose (moved by ObstacleDistances when it has a velocity)."""
+    kind = _OBSTACLE_TYPES.get(obstacle.shape)
+    if kind is None:
+        known = ", ".join(_OBSTACLE_TYPES)
+        raise ValueError(f"obstacle #{index}: shape must be one of {known}, got {obstacle.shape!r}")
+    T = np.asarray(obstacle.T_world_obstacle, dtype=np.float64)
+    body = scene.worldbody.add_body(
+        name=OBSTACLE_BODY.format(index), mocap=True, pos=T[:3, 3], quat=quat_from_rotation(T[:3, :3])
+    )
+    size = [*obstacle.size_m, 0.0, 0.0][:3]
+    body.add_geom(name=OBSTACLE_GEOM.format(index), type=kind, size=size, rgba=_OBSTACLE_RGBA, mass=0.0)
 
 
 def _robot_spec(desc: RobotDescription) -> mujoco.MjSpec:

@@ -9,6 +9,7 @@ convention (x right, y down, z forward); ``mujoco_camera_pose()`` is the OpenGL 
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import mujoco
@@ -31,6 +32,7 @@ from vsredund.sim.mujoco.scene import (
     TARGET_PLATE,
     TARGET_SQUARE,
     WRIST_CAMERA,
+    ObstacleGeom,
     build_scene,
 )
 from vsredund.spatial import inverse
@@ -67,10 +69,12 @@ class MujocoArm:
         servo_time_constant_s: float = 0.005,
         pretty: bool = False,
         offscreen_samples: int | None = None,
+        obstacles: Sequence[ObstacleGeom] = (),
     ) -> None:
         desc = load_description(description) if isinstance(description, str) else description
         self.description = desc
-        spec = build_scene(desc, physics_dt_s=physics_dt_s)
+        self.obstacles = tuple(obstacles)  # geoms of the scene; sim/mujoco/distances.py queries them
+        spec = build_scene(desc, physics_dt_s=physics_dt_s, obstacles=self.obstacles)
         try:
             self.model = spec.compile()
         except ValueError as exc:
