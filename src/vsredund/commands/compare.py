@@ -1,8 +1,9 @@
 """`vsredund compare A B ... [--plot FILE.png]`: run scenarios and print their metrics side by side.
 
 One column per scenario; rows: converged, iterations, final ‖e‖, min joint margin (rad), band iterations
-(any joint inside its [joint_limits] activation band), secondary active iterations, secondary share and
-stop reason ("-" where a metric does not apply, e.g. joint margins of the free camera). ``--plot`` also
+(any joint inside its [joint_limits] activation band), min obstacle distance (m, [[obstacles]]), min
+occlusion margin (px, an occluder's image to the nearest feature), secondary active iterations,
+secondary share and stop reason ("-" where a metric does not apply, e.g. joint margins of the free camera). ``--plot`` also
 writes the joint positions against their limits (normalised, activation band shaded) for each run.
 
 Exit codes: 0 every run converged; 1 some run did not converge or stopped safely; 2 bad input.
@@ -24,6 +25,8 @@ ROWS = (
     ("final ||e||", "final_error_norm"),
     ("min joint margin [rad]", "min_joint_margin"),
     ("band iterations", "band_iterations"),
+    ("min obstacle distance [m]", "min_obstacle_distance"),
+    ("min occlusion margin [px]", "min_occlusion_margin_px"),
     ("secondary active it.", "secondary_active_iterations"),
     ("secondary share", "secondary_share"),
     ("stop reason", "stop_reason"),
