@@ -24,12 +24,15 @@ __all__ = [
 
 TABLES = ("target", "camera", "controller", "robot", "vision", "secondary", "joint_limits", "obstacle_avoidance")
 _ARM_TABLES = ("robot", "vision")
+ARRAY_TABLES = ("obstacles",)  # arrays of tables: [[obstacles]], one entry each
 
 
 def parse_scenario(raw: dict[str, Any], source: str, path: Path | None = None) -> Scenario:
     """Build a :class:`Scenario` from a parsed TOML document; `source` names it in error messages."""
     try:
         for table, value in raw.items():
+            if isinstance(value, dict) and table in ARRAY_TABLES:
+                raise ConfigError(f"[{table}] must be an array of tables: write [[{table}]], once per entry")
             if isinstance(value, dict) and table not in TABLES:
                 known = ", ".join(f"[{t}]" for t in TABLES)
                 raise ConfigError(f"unknown table [{table}] (known tables: {known})")
