@@ -4,7 +4,8 @@ One column per scenario; rows: converged, iterations, final ‖e‖, min joint m
 (any joint inside its [joint_limits] activation band), min obstacle distance (m, [[obstacles]]), min
 occlusion margin (px, an occluder's image to the nearest feature), secondary active iterations,
 secondary share and stop reason ("-" where a metric does not apply, e.g. joint margins of the free
-camera). ``--plot`` also writes the joint positions against their limits (normalised, activation band shaded) for each run.
+camera). ``--plot`` also writes the joint positions against their limits (normalised, activation band
+shaded) for each run.
 
 Exit codes: 0 every run converged; 1 some run did not converge or stopped safely; 2 bad input.
 """
