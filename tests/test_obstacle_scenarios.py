@@ -75,3 +75,31 @@ def test_obstacles_round_trip_as_an_array_of_tables():
     data = s.to_mapping()
     assert [o["shape"] for o in data["obstacles"]] == ["sphere", "box"]
     assert parse_scenario(data, "again") == s
+
+
+def test_ur5_late_obstacle_is_crossed_only_after_the_switch_to_P_e_and_cannot_be_avoided():
+    """The arm enters the band late (measured: k = 133, λ̄ = 0.40, where the task slows the approach) and
+    crosses d_critical only once λ̄ = 0, i.e. under P_e = 0, where the task is filtered out: the run converges
+    with the camera housing closer than d_critical (measured 0.0200 m), as the goal imposes."""
+    scenario = load_scenario(resolve_scenario("ur5-obstacle-late"))
+    assert scenario.obstacle_avoidance is not None
+    d_safe = scenario.obstacle_avoidance.d_safe
+    loop = build_loop(scenario)
+    first_in_band = first_critical = None
+    for k in range(scenario.max_iterations):
+        it = loop.step(k)
+        prox = it.measurement.proximity
+        assert prox is not None
+        i = int(prox.distance_m.argmin())
+        if first_in_band is None and prox.distance_m[i] < d_safe:
+            first_in_band = it
+        if first_critical is None and prox.distance_m[i] < D_CRITICAL_M:
+            first_critical = it
+        nearest = prox.labels[i], float(prox.distance_m[i])
+        if it.outcome.value != "continue":
+            break
+    assert it.outcome.value == "converged"
+    assert first_in_band is not None and first_in_band.k > 100  # far from the sphere for the first 4 s
+    assert first_critical is not None and first_critical.step.projector_weight == 0.0  # P = P_e there
+    assert nearest[0] == "link tool0 and obstacle #0"  # the camera housing, on the flange
+    assert nearest[1] == pytest.approx(0.020, abs=1e-3)
