@@ -103,3 +103,19 @@ def test_ur5_late_obstacle_is_crossed_only_after_the_switch_to_P_e_and_cannot_be
     assert first_critical is not None and first_critical.step.projector_weight == 0.0  # P = P_e there
     assert nearest[0] == "link tool0 and obstacle #0"  # the camera housing, on the flange
     assert nearest[1] == pytest.approx(0.020, abs=1e-3)
+
+
+def test_panda_classic_self_motion_cannot_move_the_hand_that_carries_the_camera(run_scenario):
+    m = compute_metrics(run_scenario("panda-obstacle-classic"))
+    assert m["converged"]
+    assert m["min_obstacle_distance"] < D_CRITICAL_M  # measured 0.0031 m
+    without = load_scenario(resolve_scenario("panda-obstacle-classic")).with_(obstacle_avoidance=None)
+    assert compute_metrics(build_loop(without).run())["min_obstacle_distance"] == pytest.approx(
+        m["min_obstacle_distance"], abs=1e-9
+    )
+
+
+def test_panda_large_operator_keeps_the_hand_at_the_stop_point_and_converges(run_scenario):
+    m = compute_metrics(run_scenario("panda-obstacle-large"))
+    assert m["converged"]
+    assert m["min_obstacle_distance"] > D_CRITICAL_M  # measured 0.0536 m, the task's stop point 0.0535 m
