@@ -56,12 +56,18 @@ CHANGED: dict[str, Any] = {
 ARMS = ("panda", "ur5")
 # Keys that act only once a joint is deep in its band, late in the run: varied over the whole run.
 LATE = {"joint_limits.recovery_gain", "joint_limits.pivot_floor"}
+OBSTACLE_TABLES = ("obstacles", "obstacle_avoidance")  # they act only near an obstacle: the whole run
+# [[obstacles]] is an array of tables: its keys are varied in the first entry (a sphere on the free camera,
+# where the table is refused anyway)
+A_SPHERE = {"shape": "sphere", "size": [0.02], "pose": [0.5, 0.0, 0.4, 0, 0, 0]}
 
 
 def _base(plant: str, key: str) -> Scenario:
     """The run a key is varied in: case 2b (a secondary task, ||e|| crossing [e0, e1]); joint-limit keys in
     the large-operator joint-limit case of the arm, with the task the key belongs to."""
     table = key.partition(".")[0] if "." in key else ""
+    if table in OBSTACLE_TABLES and plant in ARMS:
+        return load_scenario(scenarios_dir() / f"{plant}-obstacle-large.toml")
     if table == "joint_limits" and plant in ARMS:
         scenario = load_scenario(scenarios_dir() / f"{plant}-jointlimit-large.toml")
         if key == "joint_limits.gain":
@@ -90,6 +96,22 @@ def _keys() -> list[tuple[str, Any]]:
             key = f.metadata.get("key") or f.name
             keys.append((f"{section.TABLE}.{key}" if section.TABLE else key, hints[f.name]))
     return keys
+
+
+def _obstacle_changes(scenario: Scenario, key: str) -> dict[str, Any]:
+    """The whole [[obstacles]] array with key changed in its first entry (shape: a box of the sphere's size)."""
+    entries = scenario.to_mapping()["obstacles"] or [A_SPHERE]
+    first, leaf = dict(entries[0]), key.partition(".")[2]
+    if leaf == "shape":
+        first |= {"shape": "box", "size": [first["size"][0]] * 3}
+    elif leaf == "size":
+        first["size"] = [first["size"][0] * 1.5]
+    elif leaf == "pose":
+        first["pose"] = [first["pose"][0] + 0.01, *first["pose"][1:]]
+    else:
+        assert leaf == "velocity", f"{key}: add how to change it"
+        first["velocity"] = [0.0, 0.0, 0.02]
+    return {"obstacles": [first, *entries[1:]]}
 
 
 def _current(scenario: Scenario, key: str) -> Any:
@@ -152,8 +174,9 @@ def test_every_key_changes_the_run_or_is_refused(plant, key, annotation, tmp_pat
         with pytest.raises(ScenarioError, match=key.split(".")[1]):
             base.with_({"vision.features": "analytic", key: _changed_values(base, key, annotation)[0]})
     signature = (base.name, repr(base.to_mapping()))
-    for value in _changed_values(base, key, annotation):
-        changes = {key: value}
+    obstacle_entry = key.startswith("obstacles.")
+    for value in [None] if obstacle_entry else _changed_values(base, key, annotation):
+        changes = _obstacle_changes(base, key) if obstacle_entry else {key: value}
         if key.startswith("joint_limits.") and base.joint_limits is None:  # the table needs its task
             changes["joint_limits.task"] = "gradient" if key == "joint_limits.gain" else "iterative"
         try:
@@ -161,7 +184,8 @@ def test_every_key_changes_the_run_or_is_refused(plant, key, annotation, tmp_pat
             varied_out = _outputs(varied, tmp_path / "varied")
         except ScenarioError as exc:
             table, _, leaf = key.rpartition(".")
-            named = leaf in str(exc) or (table and f"[{table}] only applies" in str(exc))  # a whole arm-only table
+            arm_only = any(f"{t} only applies" in str(exc) for t in (f"[{table}]", f"[[{table}]]"))
+            named = leaf in str(exc) or (table and arm_only)  # a whole arm-only table
             assert named, f"{key} = {value!r} refused without naming the key: {exc}"
             continue
         if signature not in _BASE_OUTPUTS:

@@ -69,7 +69,7 @@ class ScriptedController:
     def __init__(self, factor, nan_at=None):
         self.factor, self.nan_at, self.k = factor, nan_at, 0
 
-    def compute(self, e, J, q=None, J_cam=None):
+    def compute(self, e, J, q=None, J_cam=None, proximity=None):
         qdot = self.factor * e if self.nan_at is None or self.k < self.nan_at else np.full(N, np.nan)
         self.k += 1
         zero = np.zeros(N)

@@ -18,6 +18,8 @@ from vsredund.config.sections import (
     CameraConfig,
     ControllerConfig,
     JointLimitsConfig,
+    ObstacleAvoidanceConfig,
+    ObstacleConfig,
     RobotConfig,
     Scenario,
     SecondaryConfig,
@@ -39,6 +41,8 @@ SECTIONS: tuple[type[Section], ...] = (
     RobotConfig,
     VisionConfig,
     JointLimitsConfig,
+    ObstacleConfig,
+    ObstacleAvoidanceConfig,
 )
 
 

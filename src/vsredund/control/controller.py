@@ -24,7 +24,7 @@ from vsredund.control.gains import scheduled_gain
 from vsredund.control.laws import blend_law, norm_law_from
 from vsredund.control.linalg import as_matrix, as_vector, pinv_factors
 from vsredund.control.projectors import Projection, ProjectorTerms, norm_denominator
-from vsredund.control.secondary import SecondaryTask, TaskContext, combined_velocity
+from vsredund.control.secondary import Proximity, SecondaryTask, TaskContext, combined_velocity
 from vsredund.control.switching import switch_weight
 
 
@@ -72,9 +72,11 @@ class RedundancyController:
         J: NDArray[np.float64],
         q: NDArray[np.float64] | None = None,
         J_cam: NDArray[np.float64] | None = None,
+        proximity: Proximity | None = None,
     ) -> ControlStep:
         """One evaluation of q̇ = q̇_main + P g for error e (k) and task Jacobian J (k×n); shapes and
-        finiteness checked unless the controller was built with ``check_inputs=False``."""
+        finiteness checked unless the controller was built with ``check_inputs=False``; ``proximity`` (the
+        plant's robot–obstacle distances) is passed on to the secondary tasks."""
         if self.check_inputs:
             e = as_vector(e, "e")
             J = as_matrix(J, "J", rows=e.shape[0])
@@ -110,7 +112,7 @@ class RedundancyController:
         if self.tasks:
             q_vec = np.zeros(n) if q is None else q
             # the n×n P is formed only if a task reads ctx.projector (the iterative joint-limit scheme)
-            ctx = TaskContext(q=q_vec, J_cam=J_cam, qdot_main=qdot_main, projection=terms)
+            ctx = TaskContext(q=q_vec, J_cam=J_cam, qdot_main=qdot_main, projection=terms, proximity=proximity)
             g = combined_velocity(self.tasks, ctx)
         qdot_secondary = np.zeros(n) if g is None else terms.apply(g)
         return ControlStep(
