@@ -1,0 +1,99 @@
+"""Where a sweep's runs execute: local worker processes (the default, no set-up) or a Dask cluster.
+
+Both take the runs still to do, cut them into batches (about eight per worker, so the last batches balance
+the load and the results arrive steadily) and yield each batch's outcomes as it finishes, in finishing order.
+"""
+
+from __future__ import annotations
+
+import math
+import multiprocessing
+import os
+from collections.abc import Iterator, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
+from typing import Any, Protocol
+
+from vsredund.config import Scenario
+from vsredund.errors import VsredundError
+from vsredund.sweep.engine import Runner
+from vsredund.sweep.worker import Outcome, failed, run_batch
+
+__all__ = ["Backend", "DaskBackend", "LocalBackend", "batches_of"]
+
+Item = tuple[str, Scenario]  # (run_id, scenario)
+MAX_BATCH = 32
+POOL_RESTARTS = 3  # local: a pool whose worker died is restarted this often before its runs count as errors
+DASK_RETRIES = 2  # dask: a batch whose task raised (not a run: those are recorded) is resubmitted this often
+_ONE_THREAD = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+class Backend(Protocol):
+    def run(self, items: Sequence[Item], runner: Runner) -> Iterator[list[Outcome]]: ...
+
+
+def batches_of(items: Sequence[Item], workers: int) -> list[list[Item]]:
+    size = max(1, min(MAX_BATCH, math.ceil(len(items) / (8 * max(1, workers)))))
+    return [list(items[i : i + size]) for i in range(0, len(items), size)]
+
+
+class LocalBackend:
+    """`workers` processes that live for the whole sweep (started with spawn: no state inherited by fork)."""
+
+    def __init__(self, workers: int) -> None:
+        if workers < 1:
+            raise VsredundError(f"--workers must be >= 1, got {workers}")
+        self.workers = workers
+
+    def run(self, items: Sequence[Item], runner: Runner) -> Iterator[list[Outcome]]:
+        # one worker is one core: a BLAS thread pool per worker would oversubscribe the machine
+        for name in _ONE_THREAD:
+            os.environ.setdefault(name, "1")
+        pending = dict(enumerate(batches_of(items, self.workers)))
+        for _attempt in range(1 + POOL_RESTARTS):
+            if not pending:
+                return
+            context = multiprocessing.get_context("spawn")
+            with ProcessPoolExecutor(self.workers, mp_context=context) as pool:
+                futures = {pool.submit(run_batch, batch, runner): index for index, batch in pending.items()}
+                try:
+                    for future in as_completed(futures):
+                        outcomes = future.result()
+                        del pending[futures[future]]
+                        yield outcomes
+                except BrokenProcessPool:  # a worker died (killed, out of memory): restart the pool
+                    continue
+        for batch in pending.values():
+            yield [failed(run_id, f"worker process died {1 + POOL_RESTARTS} times") for run_id, _ in batch]
+
+
+class DaskBackend:
+    """Submits the batches to a running Dask distributed scheduler. A worker that dies takes its task with it;
+    the scheduler reschedules the task on another worker (up to its ``distributed.scheduler.allowed-failures``,
+    3 by default), and a task that still fails is recorded as errors."""
+
+    def __init__(self, address: str, connect_timeout_s: float = 10.0) -> None:
+        self.address = address
+        self.connect_timeout_s = connect_timeout_s
+
+    def run(self, items: Sequence[Item], runner: Runner) -> Iterator[list[Outcome]]:
+        try:
+            from distributed import Client, as_completed
+        except ImportError:
+            raise VsredundError("--scheduler needs Dask distributed: pip install -e '.[distributed]'") from None
+        try:
+            client = Client(self.address, timeout=self.connect_timeout_s)
+        except (OSError, TimeoutError) as exc:
+            raise VsredundError(f"cannot connect to the Dask scheduler at {self.address}: {exc}") from None
+        with client:
+            threads = max(1, sum(client.nthreads().values()))
+            batches = batches_of(items, threads)
+            futures: dict[Any, list[Item]] = {
+                client.submit(run_batch, batch, runner, pure=False, retries=DASK_RETRIES): batch for batch in batches
+            }
+            for future in as_completed(futures):
+                try:
+                    yield future.result()
+                except Exception as exc:  # e.g. KilledWorker: the task's workers died too often
+                    message = f"dask: {type(exc).__name__}: {exc}"
+                    yield [failed(run_id, message) for run_id, _ in futures[future]]
