@@ -27,7 +27,7 @@ import tomllib
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeGuard
 
 from vsredund.config import Scenario, load_scenario, resolve_scenario
 from vsredund.errors import ScenarioError, VsredundError
@@ -211,7 +211,7 @@ def _lookup(mapping: Mapping[str, Any], dotted: str) -> Any:
     return value
 
 
-def _number(value: Any) -> bool:
+def _number(value: Any) -> TypeGuard[float]:
     return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
 
 
