@@ -68,10 +68,10 @@ class PoseBall:
     def draw(self, rng: np.random.Generator, n: int, base: Any) -> list[tuple[Any, dict[str, Any]]]:
         """n (value, extra columns): the drawn pose and its offset (dx_m, dy_m, dz_m, rotation_deg)."""
         center = self.around if self.around is not None else tuple(base)
-        offsets = uniform_in_ball(rng, self.translation_m, n)
-        rotations = uniform_in_ball(rng, np.deg2rad(self.rotation_deg), n)
         out = []
-        for dt, dtheta in zip(offsets, rotations, strict=True):
+        for _ in range(n):  # one draw after the other, so that the first k draws do not depend on n
+            dt = uniform_in_ball(rng, self.translation_m, 1)[0]
+            dtheta = uniform_in_ball(rng, np.deg2rad(self.rotation_deg), 1)[0]
             extra = {
                 "dx_m": float(dt[0]),
                 "dy_m": float(dt[1]),
@@ -88,7 +88,7 @@ class Uniform:
     high: float
 
     def draw(self, rng: np.random.Generator, n: int, base: Any) -> list[tuple[Any, dict[str, Any]]]:
-        return [(float(v), {}) for v in rng.uniform(self.low, self.high, n)]
+        return [(float(rng.uniform(self.low, self.high)), {}) for _ in range(n)]
 
 
 @dataclass(frozen=True)
@@ -96,7 +96,7 @@ class Choice:
     values: tuple[Any, ...]
 
     def draw(self, rng: np.random.Generator, n: int, base: Any) -> list[tuple[Any, dict[str, Any]]]:
-        return [(self.values[int(i)], {}) for i in rng.integers(0, len(self.values), n)]
+        return [(self.values[int(rng.integers(len(self.values)))], {}) for _ in range(n)]
 
 
 Distribution = PoseBall | Uniform | Choice
