@@ -47,3 +47,12 @@ def comparable(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
     """Rows without what differs between two executions of the same sweep (time, which worker), in plan order."""
     drop = ("wall_time_s", "worker")
     return sorted(({k: v for k, v in r.items() if k not in drop} for r in rows), key=lambda r: (r["cell"], r["draw"]))
+
+
+def flaky_runner(scenario: Any) -> Any:
+    """vsredund.run, except that it raises on gains above 1.1 (a run that fails, for the error path)."""
+    import vsredund
+
+    if scenario.controller.gain > 1.1:
+        raise RuntimeError(f"refusing gain {scenario.controller.gain}")
+    return vsredund.run(scenario)

@@ -24,9 +24,11 @@ def run_sweep(
     *,
     engine: str = "numpy",
     progress: bool = True,
-    log: TextIO = sys.stderr,
+    log: TextIO | None = None,
 ) -> Path:
-    """Run what is not done yet and return the path of results.parquet."""
+    """Run what is not done yet and return the path of results.parquet; messages and progress go to `log`
+    (default: stderr)."""
+    log = log or sys.stderr
     plan = plan_runs(spec)  # raises before anything runs if any variant is refused
     distinct = {run.run_id: run.scenario for run in plan}
     out_dir.mkdir(parents=True, exist_ok=True)
