@@ -56,3 +56,25 @@ def flaky_runner(scenario: Any) -> Any:
     if scenario.controller.gain > 1.1:
         raise RuntimeError(f"refusing gain {scenario.controller.gain}")
     return vsredund.run(scenario)
+
+
+def wait_for(condition: Any, timeout_s: float, what: str) -> None:
+    """Poll `condition()` every 50 ms; fail the test naming `what` after `timeout_s`."""
+    import time
+
+    deadline = time.monotonic() + timeout_s
+    while not condition():
+        if time.monotonic() > deadline:
+            raise AssertionError(f"timed out after {timeout_s} s waiting for {what}")
+        time.sleep(0.05)
+
+
+def kill_group(process: subprocess.Popen[Any]) -> None:
+    """SIGKILL a process started with start_new_session and everything in its group, then reap it."""
+    import signal
+
+    try:
+        os.killpg(process.pid, signal.SIGKILL)
+    except ProcessLookupError:
+        pass
+    process.wait(timeout=30)
