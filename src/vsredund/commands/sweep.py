@@ -16,7 +16,18 @@ from vsredund.cli_util import EXIT_OK
 ORDER = 40
 
 
+def _need_sweep_extra() -> None:
+    import importlib.util
+
+    from vsredund.errors import VsredundError
+
+    missing = [m for m in ("pyarrow", "tqdm") if importlib.util.find_spec(m) is None]
+    if missing:
+        raise VsredundError(f"vsredund sweep needs {' and '.join(missing)}: pip install -e '.[sweep]'")
+
+
 def _cmd_sweep(args: argparse.Namespace) -> int:
+    _need_sweep_extra()
     from vsredund.sweep.backends import Backend, DaskBackend, LocalBackend
     from vsredund.sweep.engine import select_engine
     from vsredund.sweep.execute import run_sweep
@@ -37,6 +48,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def _cmd_report(args: argparse.Namespace) -> int:
+    _need_sweep_extra()
     from vsredund.sweep.report import plot_report, summarise
     from vsredund.sweep.results import read_results
 
