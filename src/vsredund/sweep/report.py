@@ -108,11 +108,12 @@ def _p(p: float) -> str:
 
 def summarise(rows: Sequence[Row], meta: dict[str, Any]) -> str:
     cells = cell_rows(rows)
+    w = max([4, *(len(c["label"]) for c in cells)])
     lines = [
         f"sweep of {meta['base']}: {len(rows)} runs, {len(cells)} cell(s) x {meta['runs']} draw(s), "
         f"seed {meta['seed']}, engine {meta.get('engine', 'numpy')}",
         "",
-        f"{'cell':<40} {'n':>5} {'conv.':>6} {'rate':>6}  {'95% Wilson':<15} {'iter. p5/50/95':<15} "
+        f"{'cell':<{w}} {'n':>5} {'conv.':>6} {'rate':>6}  {'95% Wilson':<15} {'iter. p5/50/95':<15} "
         f"{'share mean/med':<15} outcomes",
     ]
     for c in cells:
@@ -120,16 +121,16 @@ def summarise(rows: Sequence[Row], meta: dict[str, Any]) -> str:
         share = "-" if c["share_mean"] is None else f"{c['share_mean']:.3f}/{c['share_median']:.3f}"
         outcomes = ", ".join(f"{k}: {v}" for k, v in c["outcomes"].items())
         lines.append(
-            f"{c['label']:<40} {c['n']:>5} {c['converged']:>6} {c['rate']:>6.3f}  [{low:.3f}, {high:.3f}]  "
+            f"{c['label']:<{w}} {c['n']:>5} {c['converged']:>6} {c['rate']:>6.3f}  [{low:.3f}, {high:.3f}]  "
             f"{c['iterations']:<15} {share:<15} {outcomes}"
         )
         if c["min_joint_margin"] is not None:
             lines.append(
-                f"{'':<40} min joint margin: min {c['min_joint_margin'][0]:.4f} rad, "
+                f"{'':<{w}} min joint margin: min {c['min_joint_margin'][0]:.4f} rad, "
                 f"median {c['min_joint_margin'][1]:.4f} rad"
             )
         if c["errors"]:
-            lines.append(f"{'':<40} {c['errors']} run(s) raised (status 'error', see the error column)")
+            lines.append(f"{'':<{w}} {c['errors']} run(s) raised (status 'error', see the error column)")
     pairs = paired_rows(rows)
     if pairs:
         lines += [
