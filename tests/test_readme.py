@@ -74,8 +74,20 @@ def test_every_readme_toml_example_is_valid_toml_commented_lines_included():
 
 
 def test_readme_examples_are_valid_scenarios():
-    for block in _toml_blocks():
+    """Every scenario example; a sweep spec (``base = ...``) is checked as one by tests/sweep."""
+    scenarios = [b for b in _toml_blocks() if not re.search(r"^base *=", b, re.M)]
+    assert len(scenarios) >= 3
+    for block in scenarios:
         parse_scenario(tomllib.loads(block), "README example")
+
+
+def test_the_readme_sweep_spec_is_valid(tmp_path):
+    from vsredund.sweep.spec import load_spec, plan_runs
+
+    (spec,) = [b for b in _toml_blocks() if re.search(r"^base *=", b, re.M)]
+    path = tmp_path / "spec.toml"
+    path.write_text(spec, encoding="utf-8")
+    assert plan_runs(load_spec(path))  # every variant validated
 
 
 def test_readme_format_table_is_the_generated_one():
