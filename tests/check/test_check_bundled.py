@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import pytest
+
 from vsredund import check as chk
 
 
+@pytest.mark.slow  # runs the quick subset of the check (CI runs the whole check)
 def test_quick_subset_matches_golden():
     report = chk.check(chk.select_targets([], quick=True))
     problems = [f"{s.name}: {s.status} {s.error or ''}" for s in report.scenarios if s.status == chk.ERROR]

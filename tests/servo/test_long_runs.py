@@ -99,6 +99,7 @@ def _peak_bytes(scenario, out: Path) -> int:
         tracemalloc.stop()
 
 
+@pytest.mark.slow  # 20 000 iterations twice
 def test_memory_of_a_streamed_run_is_flat_in_the_number_of_iterations(tmp_path):
     base = load("paper-case1d")  # never converges: runs its whole budget
     short = _peak_bytes(base.with_(max_iterations=2_000), tmp_path / "short")

@@ -12,6 +12,8 @@ from vsredund.config import load_scenario, scenario_paths, scenarios_dir
 from vsredund.errors import ServoStop
 from vsredund.metrics import compute_metrics
 
+pytestmark = pytest.mark.slow  # every arm scenario end to end, rendered ones included
+
 ARM_KINEMATIC = ["panda-case2b", "panda-case3e", "ur5-case2b", "ur5-case3e", "ur5-classic", "panda-classic"]
 SCENARIOS = scenarios_dir()  # the bundled ones (package data)
 

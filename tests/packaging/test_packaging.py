@@ -24,7 +24,7 @@ from vsredund.config import resolve_scenario, scenario_paths, scenarios_dir
 from vsredund.errors import ModelError
 from vsredund.robot.description import load_description
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 DATA = ROOT / "src" / "vsredund" / "data"
 
 

@@ -96,7 +96,7 @@ def test_web_viewer_draws_the_recording_in_chromium(tmp_path):
     env = {
         **os.environ,
         "PYTHONPATH": os.pathsep.join(
-            p for p in (str(Path(__file__).parents[1] / "src"), os.environ.get("PYTHONPATH")) if p
+            p for p in (str(Path(__file__).parents[2] / "src"), os.environ.get("PYTHONPATH")) if p
         ),
     }
     server = subprocess.Popen(

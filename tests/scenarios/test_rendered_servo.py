@@ -15,6 +15,8 @@ from vsredund.errors import ScenarioError
 from vsredund.metrics import compute_metrics
 from vsredund.record.files import read_trajectory_csv
 
+pytestmark = pytest.mark.slow  # rendered wrist images: MuJoCo's software rasteriser
+
 SCENARIOS = scenarios_dir()  # the bundled ones (package data)
 RENDERED = [n for n, p in scenario_paths().items() if load_scenario(p).features == "rendered"]
 

@@ -12,12 +12,13 @@ import typing
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from vsredund.cli import main
 from vsredund.config import parse_scenario
 from vsredund.config.docs import SECTIONS, markdown_table, readme_table
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def _quick_start_commands() -> list[str]:
@@ -105,6 +106,7 @@ def test_the_format_table_lists_every_key_of_every_section():
             assert f"`{f.metadata.get('key') or f.name}`" in table, f"{section.__name__}.{f.name} is not documented"
 
 
+@pytest.mark.slow  # a rendered UR5 run
 def test_readme_arm_example_runs_as_written(tmp_path, capsys):
     """A UR5 scenario written from the README alone, relying on the defaults (target pose, rendered features,
     tolerance): it must converge with the camera above the board."""

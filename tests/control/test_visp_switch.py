@@ -101,6 +101,7 @@ def _visp_program(tmp_path: Path) -> Path:
     return exe
 
 
+@pytest.mark.slow  # compiles a C++ driver against ViSP
 def test_visp_switch_reproduces_a_visp_trajectory(tmp_path):
     """Case 2b (eq 29) with e0 = 0.1, e1 = 0.7: ‖e‖ = 0.4 at the start, so it crosses the band to e0."""
     traj = build_loop(parse_scenario(_case2b(e0=E0, e1=E1, switch="visp"), "case2b-visp")).run()
