@@ -280,3 +280,17 @@ def test_figure_writes_a_png(tmp_path: Path, capsys: pytest.CaptureFixture[str])
 def test_figure_rejects_an_unknown_scenario_before_running(tmp_path: Path) -> None:
     assert main(["figure", "paper-case2b", "no-such-scenario", "--out", str(tmp_path / "f.png")]) == 2
     assert not (tmp_path / "f.png").exists()
+
+
+def test_connect_to_no_viewer_is_an_error_before_the_run(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """Rerun's gRPC sink drops a recording silently when nobody listens: the address is checked first."""
+    import socket
+
+    with socket.socket() as s:  # a port that was free a moment ago: nobody listens there
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    out = tmp_path / "out"
+    assert main(["run", "paper-case2b", "--connect", f"127.0.0.1:{port}", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert f"no Rerun viewer listening at 127.0.0.1:{port}" in err and "--rerun FILE.rrd" in err
+    assert not out.exists()

@@ -7,6 +7,8 @@ global one, so that two runs in one process never mix.
 
 from __future__ import annotations
 
+import socket
+import urllib.parse
 from pathlib import Path
 from typing import Any
 
@@ -17,7 +19,7 @@ from vsredund.errors import VsredundError
 from vsredund.record.display import display_available
 from vsredund.record.rerun.paths import APPLICATION_ID
 
-__all__ = ["DEFAULT_GRPC_PORT", "grpc_url", "no_display_message", "open_stream"]
+__all__ = ["DEFAULT_GRPC_PORT", "check_viewer_reachable", "grpc_url", "no_display_message", "open_stream"]
 
 DEFAULT_GRPC_PORT = 9876
 
@@ -30,6 +32,22 @@ def grpc_url(addr: str) -> str:
     if not port.isdigit():
         raise VsredundError(f"--connect {addr!r}: expected HOST:PORT (e.g. 127.0.0.1:{DEFAULT_GRPC_PORT}) or a URL")
     return f"rerun+http://{host or '127.0.0.1'}:{port}/proxy"
+
+
+def check_viewer_reachable(addr: str, timeout_s: float = 2.0) -> None:
+    """A VsredundError unless something listens at the viewer's address: Rerun's gRPC sink connects lazily
+    and drops the recording silently when nobody is there, so a wrong ``--connect`` would lose the run."""
+    parsed = urllib.parse.urlsplit(grpc_url(addr))
+    host, port = parsed.hostname or "127.0.0.1", parsed.port or DEFAULT_GRPC_PORT
+    try:
+        with socket.create_connection((host, port), timeout=timeout_s):
+            pass
+    except OSError as exc:
+        raise VsredundError(
+            f"--connect {addr}: no Rerun viewer listening at {host}:{port} ({exc.strerror or exc}); start one there "
+            f"(`rerun --port {port}`), or record to a file with `--rerun FILE.rrd` and open it with "
+            "`vsredund replay FILE.rrd [--web]`"
+        ) from None
 
 
 def no_display_message(scenario_name: str) -> str:
@@ -69,6 +87,7 @@ def open_stream(
             ) from None
         sinks.append(rr.GrpcSink(grpc_url(str(DEFAULT_GRPC_PORT))))
     if connect is not None:
+        check_viewer_reachable(connect)
         sinks.append(rr.GrpcSink(grpc_url(connect)))
     if not sinks:
         raise VsredundError("a Rerun recording needs a sink: a .rrd path, spawn=True or connect=ADDR")
