@@ -164,10 +164,12 @@ _BASE_OUTPUTS: dict[tuple[str, str], tuple[bytes, bytes]] = {}
 
 
 @pytest.mark.parametrize("plant", ["free-camera", *ARMS])
-@pytest.mark.parametrize(("key", "annotation"), _keys(), ids=[k for k, _ in _keys()])
+# name, description and plant name the run or select the plant: they are not knobs of a run
+KNOBS = [(k, a) for k, a in _keys() if k not in INFORMATIONAL | {"plant"}]
+
+
+@pytest.mark.parametrize(("key", "annotation"), KNOBS, ids=[k for k, _ in KNOBS])
 def test_every_key_changes_the_run_or_is_refused(plant, key, annotation, tmp_path):
-    if key in INFORMATIONAL or key == "plant":
-        pytest.skip(f"{key} names the run or selects the plant: not a knob of the run")
     base = _base(plant, key)
     if plant in ARMS and key in RENDERED_ONLY and "occluder" not in key and key != "vision.desired":
         # also refused without rendered features
