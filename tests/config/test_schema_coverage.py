@@ -163,11 +163,11 @@ def _outputs(scenario: Scenario, out) -> tuple[bytes, bytes]:
 _BASE_OUTPUTS: dict[tuple[str, str], tuple[bytes, bytes]] = {}
 
 
-@pytest.mark.parametrize("plant", ["free-camera", *ARMS])
 # name, description and plant name the run or select the plant: they are not knobs of a run
 KNOBS = [(k, a) for k, a in _keys() if k not in INFORMATIONAL | {"plant"}]
 
 
+@pytest.mark.parametrize("plant", ["free-camera", *ARMS])
 @pytest.mark.parametrize(("key", "annotation"), KNOBS, ids=[k for k, _ in KNOBS])
 def test_every_key_changes_the_run_or_is_refused(plant, key, annotation, tmp_path):
     base = _base(plant, key)
