@@ -145,6 +145,7 @@ def _servo_loop(
         max_command_linear_speed_mps=scenario.max_command_linear_speed,
         max_command_angular_speed_rad_s=scenario.max_command_angular_speed_rad,
         max_command_joint_speed_rad_s=scenario.max_command_joint_speed,
+        goal_depths_m=Z_star,
         band_rho=None if jl is None else jl.rho,  # for metrics.band_iterations
         extra_metrics={} if extra_metrics is None else extra_metrics,
     )

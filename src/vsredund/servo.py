@@ -97,6 +97,7 @@ class ServoLoop:
     tolerance: float  # converged once ‖e‖ < tolerance
     divergence_factor: float = 50.0  # stop as diverged once ‖e‖ > factor × max(‖e_0‖, 1e-3)
     observers: list[ServoObserver] = field(default_factory=list)
+    goal_depths_m: NDArray[np.float64] | None = None  # Z* of the goal, for the runaway guard's diagnosis
     band_rho: float | None = None  # the joint-limit activation band, for the band metrics
     extra_metrics: dict[str, float] = field(default_factory=dict)  # run-level facts (e.g. taught_error_px)
     # runaway guard: a command beyond these is physically absurd and stops the run (inf: no guard)
@@ -177,7 +178,7 @@ class ServoLoop:
         z_min_m = float(np.min(m.Z))
         if z_min_m < _DEGENERATE_DEPTH_M:
             return f"a degenerate depth: Z = {z_min_m:.3g} m, the target on or behind the camera plane"
-        z_star = getattr(self.task, "Z_star", None)  # the point task's goal depths (other tasks may have none)
+        z_star = self.goal_depths_m
         if z_star is not None and float(np.min(z_star)) < _DEGENERATE_DEPTH_M:
             return f"a degenerate goal depth: Z* = {float(np.min(z_star)):.3g} m, the goal pose almost on the camera"
         gain_dt = step.gain * self.dt_s

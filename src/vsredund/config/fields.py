@@ -270,7 +270,7 @@ class Section:
 
     def is_default(self, name: str) -> bool:
         """Whether field `name` still has its declared default (for keys that only act in some cases)."""
-        f = next(f for f in dataclasses.fields(self) if f.name == name)  # type: ignore[arg-type]
+        f = next(f for f in _settings(self) if f.name == name)
         return bool(getattr(self, name) == f.default)
 
     def check(self) -> None:
