@@ -16,6 +16,7 @@ from vsredund.config.enums import Antialiasing
 from vsredund.control.controller import RedundancyController
 from vsredund.control.joint_limits import GradientJointLimitAvoidance, IterativeJointLimitAvoidance
 from vsredund.control.obstacles import ObstacleAvoidance
+from vsredund.control.occlusion import OcclusionAvoidance
 from vsredund.control.secondary import ConstantJointVelocity, ConstantTwist, SecondaryTask
 from vsredund.errors import ScenarioError, UnreachableError
 from vsredund.plant import Plant
@@ -79,6 +80,17 @@ def secondary_tasks(
                 lambda_tune=oa.lambda_tune,
                 recovery_gain_per_s=oa.recovery_gain,
                 pivot_floor=oa.pivot_floor,
+            )
+        )
+    oc = scenario.occlusion_avoidance
+    if oc is not None:
+        tasks.append(
+            OcclusionAvoidance(
+                oc.margin_safe,
+                oc.margin_critical,
+                lambda_tune=oc.lambda_tune,
+                recovery_gain_per_s=oc.recovery_gain,
+                pivot_floor=oc.pivot_floor,
             )
         )
     return tasks
@@ -299,6 +311,7 @@ def build_arm_loop(scenario: Scenario) -> ServoLoop:
         max_angular_speed_rad=scenario.max_angular_speed_rad,
         gravity_compensation=scenario.robot.gravity_compensated,
         obstacles=distances,
+        occluder=rendered and (scenario.occluder is not None or scenario.vision.occluder_at_s is not None),
     )
     tasks = secondary_tasks(scenario, kin.q_min, kin.q_max)
     return _servo_loop(scenario, plant, s_star, Z_star, tasks, extra_metrics)
@@ -344,6 +357,11 @@ def _rendered_source(
         )
     vision = scenario.vision
     occluder_at = vision.occluder_at_s
+    disc = None
+    if scenario.occluder is not None:
+        occluder_at = scenario.occluder.at_s
+        T_world_disc = pose_from_vector(np.array(scenario.occluder.pose))
+        disc = (T_world_disc[:3, 3], T_world_disc[:3, 2], scenario.occluder.radius)
     source = RenderedFeatures(
         sim,
         camera,
@@ -356,6 +374,11 @@ def _rendered_source(
         estimate_depth=scenario.controller.depth is DepthChoice.ESTIMATED,
         T_cam_target_prior=T_cam_target_desired,
         occluder_iteration=None if occluder_at is None else round(occluder_at / scenario.dt_s),
+        occluder_disc=disc,
+        occluder_velocity_m_s=None
+        if scenario.occluder is None or scenario.occluder.velocity is None
+        else np.array(scenario.occluder.velocity),
+        dt_s=scenario.dt_s,
         supersample=_supersample(scenario),
     )
     return source, s_star, Z_star, camera

@@ -47,6 +47,7 @@ class Measurement:
     image: NDArray[np.uint8] | None = None  # the camera frame the features came from, when rendered
     corners_px: NDArray[np.float64] | None = None  # detected corners (4×2 px), when rendered
     proximity: Proximity | None = None  # robot–obstacle distances and their Jacobians, where there are obstacles
+    occlusion: Proximity | None = None  # the occluder's image margins to the features [px], when one is in view
 
 
 @dataclass(frozen=True)
@@ -95,6 +96,7 @@ class PlantInfo:
     camera: PinholeCamera | None = None  # the wrist camera's intrinsics where the plant has one (arms)
     joints: JointInfo | None = None  # None for the free camera
     links: LinkGeometry | None = None  # None where the plant has no link geometry
+    occluder: bool = False  # an occluder may come into view: the trajectory gets its margin column
 
 
 @dataclass(frozen=True)

@@ -42,6 +42,7 @@ class Controller(Protocol):
         q: NDArray[np.float64] | None = None,
         J_cam: NDArray[np.float64] | None = None,
         proximity: Proximity | None = None,
+        occlusion: Proximity | None = None,
     ) -> ControlStep: ...
 
 
@@ -124,7 +125,10 @@ class ServoLoop:
         L = self.task.compute_jacobian(m)
         J = L if m.J_cam is None else L @ m.J_cam
         e = self.task.compute_error(m)
-        step = self.controller.compute(e, J, m.q, m.J_cam, m.proximity)
+        if m.occlusion is None:  # a custom controller written before occlusions existed keeps working
+            step = self.controller.compute(e, J, m.q, m.J_cam, m.proximity)
+        else:
+            step = self.controller.compute(e, J, m.q, m.J_cam, m.proximity, occlusion=m.occlusion)
         if k == 0:
             self._divergence_bound = self.divergence_factor * max(step.error_norm, 1e-3)
         time_s = k * self.dt_s
@@ -206,8 +210,8 @@ class ServoLoop:
         summary = None
         if sink is not None:  # the rows will not stay in memory: the metrics' reductions follow the chunks
             n_joints = None if info.joints is None else len(info.joints.names)
-            summary = RowSummary(column_names(n_features, n_joints), info.joints, self.band_rho)
-        rec = TrajectoryRecorder(n_features, info.joints, sink=sink, summary=summary)
+            summary = RowSummary(column_names(n_features, n_joints, info.occluder), info.joints, self.band_rho)
+        rec = TrajectoryRecorder(n_features, info.joints, sink=sink, summary=summary, occluder=info.occluder)
         for observer in self.observers:
             observer.on_start(info, rec.columns)
         stop_reason: str | None = None

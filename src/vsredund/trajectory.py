@@ -22,15 +22,17 @@ if TYPE_CHECKING:
     from vsredund.metrics import RowSummary
     from vsredund.servo import Iteration
 
-__all__ = ["CHUNK_ROWS", "TWIST", "RowSink", "Trajectory", "TrajectoryRecorder", "column_names"]
+__all__ = ["CHUNK_ROWS", "OCCLUSION_MARGIN", "TWIST", "RowSink", "Trajectory", "TrajectoryRecorder", "column_names"]
 
 CHUNK_ROWS = 1024  # rows per chunk: ~0.5 MB for an arm's 60-odd columns, one write per 40 s of servoing
 
 TWIST = ("vx", "vy", "vz", "wx", "wy", "wz")
+OCCLUSION_MARGIN = "occlusion_margin_px"
 
 
-def column_names(n_features: int, n_joints: int | None) -> list[str]:
-    """CSV column order. Twists are camera-frame (m/s, rad/s); e_i = s_i − s*_i; s_i normalised coordinates."""
+def column_names(n_features: int, n_joints: int | None, occluder: bool = False) -> list[str]:
+    """CSV column order. Twists are camera-frame (m/s, rad/s); e_i = s_i − s*_i; s_i normalised coordinates;
+    with an occluder, ``occlusion_margin_px``: its image's smallest margin to a feature (NaN while not in view)."""
     names = [
         *_SCALARS,
         *TWIST,
@@ -42,6 +44,8 @@ def column_names(n_features: int, n_joints: int | None) -> list[str]:
     if n_joints is not None:
         names += [f"q_{i + 1}" for i in range(n_joints)]
         names += [f"qdot_{i + 1}" for i in range(n_joints)]
+    if occluder:
+        names.append(OCCLUSION_MARGIN)
     return names
 
 
@@ -116,8 +120,9 @@ class TrajectoryRecorder:
         sink: RowSink | None = None,
         summary: RowSummary | None = None,
         chunk_rows: int = CHUNK_ROWS,
+        occluder: bool = False,
     ) -> None:
-        self.columns = column_names(n_features, None if joints is None else len(joints.names))
+        self.columns = column_names(n_features, None if joints is None else len(joints.names), occluder)
         index = {name: i for i, name in enumerate(self.columns)}
         self._sink, self._summary = sink, summary
         self._chunk = np.zeros((chunk_rows, len(self.columns)))
@@ -134,6 +139,7 @@ class TrajectoryRecorder:
         self._c_e, self._c_s = index["e0"], index["s0"]
         self._c_q = index.get("q_1", 0)
         self._c_qdot = index.get("qdot_1", 0)
+        self._c_occlusion = index.get(OCCLUSION_MARGIN)
         if sink is not None:
             sink.start(self.columns)
 
@@ -195,6 +201,9 @@ class TrajectoryRecorder:
             row[self._c_q : self._c_q + self._n_joints] = q
         if self._has_joints and it.applied is not None:
             row[self._c_qdot : self._c_qdot + self._n_joints] = it.applied.qdot
+        if self._c_occlusion is not None:
+            occlusion = it.measurement.occlusion
+            row[self._c_occlusion] = np.nan if occlusion is None else float(occlusion.distance_m.min())
         return row
 
     def finish(self) -> NDArray[np.float64]:

@@ -20,6 +20,8 @@ from vsredund.config.sections import (
     JointLimitsConfig,
     ObstacleAvoidanceConfig,
     ObstacleConfig,
+    OccluderConfig,
+    OcclusionAvoidanceConfig,
     RobotConfig,
     Scenario,
     SecondaryConfig,
@@ -43,6 +45,8 @@ SECTIONS: tuple[type[Section], ...] = (
     JointLimitsConfig,
     ObstacleConfig,
     ObstacleAvoidanceConfig,
+    OccluderConfig,
+    OcclusionAvoidanceConfig,
 )
 
 

@@ -22,7 +22,18 @@ __all__ = [
     "scenarios_dir",
 ]
 
-TABLES = ("target", "camera", "controller", "robot", "vision", "secondary", "joint_limits", "obstacle_avoidance")
+TABLES = (
+    "target",
+    "camera",
+    "controller",
+    "robot",
+    "vision",
+    "secondary",
+    "joint_limits",
+    "obstacle_avoidance",
+    "occluder",
+    "occlusion_avoidance",
+)
 _ARM_TABLES = ("robot", "vision")
 ARRAY_TABLES = ("obstacles",)  # arrays of tables: [[obstacles]], one entry each
 

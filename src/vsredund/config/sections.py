@@ -9,7 +9,9 @@
       ├── vision       [vision]        arms: rendered or analytic features, image corruption
       ├── joint_limits [joint_limits]  arms: joint-limit avoidance (optional)
       ├── obstacles    [[obstacles]]   arms: obstacle geoms, static or moving (an array of tables)
-      └── obstacle_avoidance [obstacle_avoidance]  arms: the task keeping the robot away from them (optional)
+      ├── obstacle_avoidance [obstacle_avoidance]  arms: the task keeping the robot away from them (optional)
+      ├── occluder     [occluder]      arms, rendered: a dark disc entering the view at a time (optional)
+      └── occlusion_avoidance [occlusion_avoidance]  arms, rendered: keep its image off the features (optional)
 
 Values keep the units of the files (poses (t [m], θu [deg]), twists (m/s, deg/s)); the few conversions the
 loop needs are properties, computed the one way the code always has (runs stay bit-identical).
@@ -73,6 +75,8 @@ __all__ = [
     "JointLimitsConfig",
     "ObstacleAvoidanceConfig",
     "ObstacleConfig",
+    "OccluderConfig",
+    "OcclusionAvoidanceConfig",
     "RobotConfig",
     "Scenario",
     "SecondaryConfig",
@@ -356,6 +360,55 @@ class ObstacleAvoidanceConfig(Section):
 
 
 @dataclass(frozen=True)
+class OccluderConfig(Section):
+    """An occluder (arms, rendered features): a dark disc placed in the world at time ``at``, static from then
+    on or translating at ``velocity`` (a hand or a tool passing between the camera and the target). It
+    collides with nothing."""
+
+    TABLE = "occluder"
+    pose: Vec6 = setting(
+        None,
+        "the disc's centre and orientation in the world frame (its face normal is its z axis)",
+        unit="m, deg",
+        required=True,
+    )
+    radius: float = setting(None, "disc radius", unit="m", valid=POSITIVE, required=True)
+    at_s: float = setting(0.0, "time at which it enters the scene", key="at", unit="s", valid=NON_NEGATIVE)
+    velocity: tuple[float, ...] | None = setting(
+        None, "a moving disc: constant translation velocity in the world frame from `at` on (3 numbers)", unit="m/s"
+    )
+
+    def check(self) -> None:
+        if self.velocity is not None and len(self.velocity) != 3:
+            self.fail("velocity", f"must be 3 numbers (vx, vy, vz) [m/s], got {list(self.velocity)}")
+
+
+@dataclass(frozen=True)
+class OcclusionAvoidanceConfig(Section):
+    """Occlusion avoidance (arms, rendered), a secondary task summed with the others before projection: the
+    occluder's image kept farther than margin_safe from every feature, never closer than margin_critical."""
+
+    TABLE = "occlusion_avoidance"
+    margin_safe: float = setting(40.0, "activation margin: the task acts below it", unit="px", valid=POSITIVE)
+    margin_critical: float = setting(
+        15.0, "the margin never to cross; 0 < margin_critical < margin_safe", unit="px", valid=POSITIVE
+    )
+    lambda_tune: float = setting(0.7, "push-back speed factor", valid=Range(0.0, 1.0, high_included=True))
+    recovery_gain: float = setting(1.0, "push-back gain below margin_critical", unit="1/s", valid=POSITIVE)
+    pivot_floor: float = setting(
+        1e-2, "a margin whose escape direction P passes less than this is not free", valid=Range(0.0, 1.0)
+    )
+
+    def check(self) -> None:
+        if not self.margin_critical < self.margin_safe:
+            self.fail(
+                "margin_critical",
+                f"must be < margin_safe, got margin_critical = {self.margin_critical}, "
+                f"margin_safe = {self.margin_safe}",
+            )
+
+
+@dataclass(frozen=True)
 class Scenario(Section):
     """A whole scenario. Build it from a file (:func:`vsredund.config.load_scenario`), in code, or vary one
     with :meth:`with_`; every way is validated the same."""
@@ -402,6 +455,8 @@ class Scenario(Section):
     joint_limits: JointLimitsConfig | None = None
     obstacles: tuple[ObstacleConfig, ...] = ()
     obstacle_avoidance: ObstacleAvoidanceConfig | None = None
+    occluder: OccluderConfig | None = None
+    occlusion_avoidance: OcclusionAvoidanceConfig | None = None
     path: Any = internal()  # the file it was read from (a Path), None when built in code
 
     def check(self) -> None:
@@ -420,17 +475,28 @@ class Scenario(Section):
                 ("[joint_limits]", self.joint_limits),
                 ("[[obstacles]]", self.obstacles or None),
                 ("[obstacle_avoidance]", self.obstacle_avoidance),
+                ("[occluder]", self.occluder),
+                ("[occlusion_avoidance]", self.occlusion_avoidance),
             ):
                 if value is not None:
                     raise ConfigError(f"{where} {_ARM_ONLY}")
         if self.obstacle_avoidance is not None and not self.obstacles:
             raise ConfigError("[obstacle_avoidance] needs at least one [[obstacles]] entry to avoid")
+        if self.occluder is not None and self.vision.occluder_at_s is not None:
+            raise ConfigError(
+                "give either [occluder] (a disc where you put it) or [vision] occluder_at (on the line of sight to "
+                "corner 0), not both: the scene has one occluder"
+            )
+        if self.occlusion_avoidance is not None and self.occluder is None and self.vision.occluder_at_s is None:
+            raise ConfigError("[occlusion_avoidance] needs an occluder to avoid: [occluder] or [vision] occluder_at")
         if self.features is not FeatureSource.RENDERED:
             camera, vision = self.camera, self.vision
             needs_image = (
                 ("[controller] depth = 'estimated'", self.controller.depth is DepthChoice.ESTIMATED),
                 ("[vision] desired = 'taught'", self.vision.desired is DesiredSource.TAUGHT),
                 ("[vision] occluder_at", self.vision.occluder_at_s is not None),
+                ("[occluder]", self.occluder is not None),
+                ("[occlusion_avoidance]", self.occlusion_avoidance is not None),
                 ("[vision] noise_grey_std", not vision.is_default("noise_grey_std")),
                 ("[vision] blur_px", not vision.is_default("blur_px")),
                 ("[vision] antialiasing", not vision.is_default("antialiasing")),

@@ -73,10 +73,12 @@ class RedundancyController:
         q: NDArray[np.float64] | None = None,
         J_cam: NDArray[np.float64] | None = None,
         proximity: Proximity | None = None,
+        occlusion: Proximity | None = None,
     ) -> ControlStep:
         """One evaluation of q̇ = q̇_main + P g for error e (k) and task Jacobian J (k×n); shapes and
         finiteness checked unless the controller was built with ``check_inputs=False``; ``proximity`` (the
-        plant's robot–obstacle distances) is passed on to the secondary tasks."""
+        plant's robot–obstacle distances) and ``occlusion`` (the occluder's image margins, px) are passed on to the
+        secondary tasks."""
         if self.check_inputs:
             e = as_vector(e, "e")
             J = as_matrix(J, "J", rows=e.shape[0])
@@ -112,7 +114,9 @@ class RedundancyController:
         if self.tasks:
             q_vec = np.zeros(n) if q is None else q
             # the n×n P is formed only if a task reads ctx.projector (the iterative joint-limit scheme)
-            ctx = TaskContext(q=q_vec, J_cam=J_cam, qdot_main=qdot_main, projection=terms, proximity=proximity)
+            ctx = TaskContext(
+                q=q_vec, J_cam=J_cam, qdot_main=qdot_main, projection=terms, proximity=proximity, occlusion=occlusion
+            )
             g = combined_velocity(self.tasks, ctx)
         qdot_secondary = np.zeros(n) if g is None else terms.apply(g)
         return ControlStep(

@@ -115,10 +115,14 @@ class ObstacleAvoidance:
 
     def joint_velocity(self, ctx: TaskContext) -> NDArray[np.float64]:
         """g [rad/s, before projection]: zero while every pair is farther than d_safe."""
+        return self.velocity_for(ctx.proximity, ctx)
+
+    def velocity_for(self, prox: Proximity | None, ctx: TaskContext) -> NDArray[np.float64]:
+        """g for the distances of ``prox`` (any unit: the bands are in the same unit as the distances; the
+        occlusion task, control/occlusion.py, passes image margins in pixels)."""
         qdot_main = as_vector(ctx.qdot_main, "ctx.qdot_main")
         n = qdot_main.shape[0]
         g = np.zeros(n)
-        prox = ctx.proximity
         if prox is None or prox.distance_m.size == 0:
             return g
         m = prox.distance_m.shape[0]

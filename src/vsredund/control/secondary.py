@@ -46,6 +46,9 @@ class TaskContext:
     qdot_main: NDArray[np.float64]  # n, main-task joint velocity of this iteration
     projection: Projection  # the projector that will filter g, as a map g ↦ P·g
     proximity: Proximity | None = None  # robot–obstacle distances, where the plant has obstacles
+    # the occluder's image margins to the features (px) and their rows (px/rad), where an occluder is in view;
+    # a Proximity in pixels (control/occlusion.py builds it)
+    occlusion: Proximity | None = None
 
     @cached_property
     def projector(self) -> NDArray[np.float64]:

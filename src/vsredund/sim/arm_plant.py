@@ -36,6 +36,7 @@ import pinocchio as pin  # the arm's kinematics are Pinocchio's anyway (ArmKinem
 from numpy.typing import NDArray
 
 from vsredund.config.enums import RobotMode
+from vsredund.control.occlusion import occluder_in_view, occlusion_proximity
 from vsredund.control.secondary import Proximity
 from vsredund.errors import ServoStop
 from vsredund.plant import Applied, JointInfo, LinkMesh, Measurement, PlantInfo, PlantReport, saturation_scale
@@ -124,6 +125,7 @@ class ArmPlant:
         max_angular_speed_rad: float | None = None,
         gravity_compensation: bool = True,
         obstacles: ObstacleDistances | None = None,
+        occluder: bool = False,
     ) -> None:
         mode = RobotMode(mode)
         if mode is RobotMode.DYNAMIC and sim is None:
@@ -147,6 +149,9 @@ class ArmPlant:
         self.obstacles = obstacles
         self.time_s = 0.0  # the plant's clock: moving obstacles are placed at it
         self.min_obstacle_distance_m = np.inf
+        self.camera = camera
+        self.min_occlusion_margin_px = np.inf  # over the measurements with an occluder in view
+        self.occluder_seen = False
         # the proximity at (q, time) computed by apply()'s collision check, reused by the next measure()
         self._proximity_cache: tuple[NDArray[np.float64], float, Proximity] | None = None
         self._info = PlantInfo(
@@ -156,6 +161,7 @@ class ArmPlant:
             camera=camera,
             joints=JointInfo(tuple(kinematics.joint_names), self.q_min, self.q_max, self.qdot_max),
             links=ArmLinks(kinematics, sim),
+            occluder=occluder,
         )
         if sim is not None:
             sim.set_q(self.q)
@@ -168,6 +174,7 @@ class ArmPlant:
         T_cam_target = inverse(T_world_cam) @ self.T_world_target
         proximity = self._proximity(q, self.time_s)
         f = self.source.features(q, T_cam_target)
+        occlusion = self._occlusion(f, T_world_cam, J_cam)
         return Measurement(
             s=f.s,
             Z=f.Z,
@@ -178,7 +185,25 @@ class ArmPlant:
             image=f.image,
             corners_px=f.corners_px,
             proximity=proximity,
+            occlusion=occlusion,
         )
+
+    def _occlusion(self, f: Features, T_world_cam: NDArray[np.float64], J_cam: NDArray[np.float64]) -> Proximity | None:
+        """The occluder's image margins to the measured features [px] and their joint rows, when an occluder
+        is in view (its geometry is known; the features are the detector's)."""
+        if f.occluder_world is None or self.camera is None:
+            return None
+        center_world, radius_m, velocity_world = f.occluder_world
+        T_cam_world = inverse(T_world_cam)
+        center_cam = T_cam_world[:3, :3] @ center_world + T_cam_world[:3, 3]
+        camera = self.camera
+        if not occluder_in_view(center_cam, radius_m, camera.f_px, camera.width_px, camera.height_px):
+            return None  # behind or beside the camera, or outside the image: it hides nothing
+        velocity_cam = T_cam_world[:3, :3] @ velocity_world
+        occlusion = occlusion_proximity(f.s, f.Z, center_cam, radius_m, camera.f_px, J_cam, velocity_cam)
+        self.occluder_seen = True
+        self.min_occlusion_margin_px = min(self.min_occlusion_margin_px, float(occlusion.distance_m.min()))
+        return occlusion
 
     def info(self) -> PlantInfo:
         return self._info
@@ -235,6 +260,9 @@ class ArmPlant:
         if self.obstacles is not None:
             # smallest robot–obstacle distance measured over the run [m], saturated at the query's distmax
             metrics["min_obstacle_distance"] = float(min(self.min_obstacle_distance_m, self.obstacles.distmax_m))
+        if self.occluder_seen:
+            # smallest margin of the occluder's image to a detected feature over the run [px]
+            metrics["min_occlusion_margin_px"] = float(self.min_occlusion_margin_px)
         metrics.update(self.source.report())
         return PlantReport(metrics=metrics, events=tuple(events))
 

@@ -106,6 +106,9 @@ class RenderedFeatures:
         estimate_depth: bool = False,
         T_cam_target_prior: NDArray[np.float64] | None = None,
         occluder_iteration: int | None = None,
+        occluder_disc: tuple[NDArray[np.float64], NDArray[np.float64], float] | None = None,
+        occluder_velocity_m_s: NDArray[np.float64] | None = None,
+        dt_s: float = 0.0,
         supersample: int = 1,
     ) -> None:
         self.sim = sim
@@ -127,6 +130,14 @@ class RenderedFeatures:
         self._T_prev = None if T_cam_target_prior is None else np.asarray(T_cam_target_prior, dtype=np.float64)
         self.depth_errors_m: list[float] = []  # |Z^ - Z| per corner, estimated depth only
         self.occluder_iteration = occluder_iteration
+        # where the occluder enters: (centre [m], face normal, radius [m]) in the world; None: on the line of
+        # sight to corner 0 (the "target lost" case of [vision] occluder_at)
+        self.occluder_disc = occluder_disc
+        # a moving disc translates at this velocity (world, m/s) from its entry on, one frame per dt_s
+        self.occluder_velocity = np.zeros(3) if occluder_velocity_m_s is None else np.asarray(occluder_velocity_m_s)
+        self.dt_s = dt_s
+        # (centre, radius, velocity) in the world once placed
+        self.occluder_world: tuple[NDArray[np.float64], float, NDArray[np.float64]] | None = None
         self.frame = 0  # frames rendered so far (= the iteration of the next measurement)
         self.supersample = supersample
 
@@ -134,7 +145,12 @@ class RenderedFeatures:
         if self.sync_joints:
             self.sim.set_q(q)
         if self.frame == self.occluder_iteration:
-            self._place_occluder(T_cam_target)
+            if self.occluder_disc is None:
+                self._place_occluder(T_cam_target)
+            else:
+                self._move_disc(self.occluder_disc)
+        elif self.occluder_disc is not None and self.occluder_world is not None and self.occluder_velocity.any():
+            self._move_disc(self.occluder_disc)
         self.frame += 1
         image = render_wrist_image(self.sim, self.camera, self.supersample)
         if self.noise_std_grey > 0.0 or self.blur_sigma_px > 0.0:
@@ -155,7 +171,7 @@ class RenderedFeatures:
         if self.estimate_depth:
             Z_true, Z = Z, Z_estimated
             self.depth_errors_m.extend(np.abs(Z - Z_true).tolist())
-        return Features(s=s, Z=Z, image=image, corners_px=detection.corners_px)
+        return Features(s=s, Z=Z, image=image, corners_px=detection.corners_px, occluder_world=self.occluder_world)
 
     def _reason(self, image: NDArray[np.uint8], reason: object, last_px: NDArray[np.float64]) -> object:
         """The failure's reason, looked at again near where the target was last seen.
@@ -196,6 +212,15 @@ class RenderedFeatures:
         self._T_prev = pose.T_cam_target
         return Z
 
+    def _move_disc(self, disc: tuple[NDArray[np.float64], NDArray[np.float64], float]) -> None:
+        """The scenario's disc at this frame: its entry pose, translated since then at its velocity."""
+        assert self.occluder_iteration is not None
+        center0, normal, radius = disc
+        elapsed_s = (self.frame - self.occluder_iteration) * self.dt_s
+        center = np.asarray(center0, dtype=np.float64) + self.occluder_velocity * elapsed_s
+        self.sim.place_occluder(center, normal, radius)
+        self.occluder_world = (center, float(radius), self.occluder_velocity)
+
     def _place_occluder(self, T_cam_target: NDArray[np.float64]) -> None:
         """The scheduled occluder enters the line of sight from the camera to corner 0 of the square."""
         T_world_cam = self.sim.camera_pose()
@@ -208,6 +233,7 @@ class RenderedFeatures:
         # same angular size: radius / (distance to the camera) = 0.3 side / (distance of the corner)
         radius = _OCCLUDER_IMAGE_RADIUS_PER_SIDE * side_m * (1.0 - _OCCLUDER_FRACTION_OF_DISTANCE)
         self.sim.place_occluder(center, to_camera, radius)
+        self.occluder_world = (center, radius, np.zeros(3))
 
     def report(self) -> dict[str, float]:
         if not self.errors_px:
