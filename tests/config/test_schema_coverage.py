@@ -47,6 +47,9 @@ CHANGED: dict[str, Any] = {
     "robot.start_joints": "home",  # the model's home pose
     "vision.occluder_at": 0.0,
     "joint_limits.max_correction": 0.01,
+    "occluder.pose": [0.33, 0.03, 0.2, 0, 0, 0],  # 1 cm aside
+    "occluder.velocity": [0.08, 0.01, 0.0],
+    "occlusion_avoidance.margin_safe": 60.0,
     # plug-ins (tests/vsredund_test_plugins.py, importable: tests/ is on sys.path)
     "secondary.tasks": ["vsredund_test_plugins:side_step"],
     "controller.feature_task": "vsredund_test_plugins:first_point_twice",
@@ -57,6 +60,9 @@ ARMS = ("panda", "ur5")
 # Keys that act only once a joint is deep in its band, late in the run: varied over the whole run.
 LATE = {"joint_limits.recovery_gain", "joint_limits.pivot_floor"}
 OBSTACLE_TABLES = ("obstacles", "obstacle_avoidance")  # they act only near an obstacle: the whole run
+# they act once the disc is in view (iteration 10) and near a corner (from iteration ~20): 60 iterations of the
+# rendered occluder pair (on the UR5 the Panda's file with plant = "ur5")
+OCCLUSION_TABLES = ("occluder", "occlusion_avoidance")
 # [[obstacles]] is an array of tables: its keys are varied in the first entry (a sphere on the free camera,
 # where the table is refused anyway)
 A_SPHERE = {"shape": "sphere", "size": [0.02], "pose": [0.5, 0.0, 0.4, 0, 0, 0]}
@@ -68,6 +74,9 @@ def _base(plant: str, key: str) -> Scenario:
     table = key.partition(".")[0] if "." in key else ""
     if table in OBSTACLE_TABLES and plant in ARMS:
         return load_scenario(scenarios_dir() / f"{plant}-obstacle-large.toml")
+    if table in OCCLUSION_TABLES and plant in ARMS:
+        scenario = load_scenario(scenarios_dir() / "panda-occluder-large.toml")
+        return scenario.with_(plant=plant, max_iterations=60)
     if table == "joint_limits" and plant in ARMS:
         scenario = load_scenario(scenarios_dir() / f"{plant}-jointlimit-large.toml")
         if key == "joint_limits.gain":
@@ -179,6 +188,8 @@ def test_every_key_changes_the_run_or_is_refused(plant, key, annotation, tmp_pat
         changes = _obstacle_changes(base, key) if obstacle_entry else {key: value}
         if key.startswith("joint_limits.") and base.joint_limits is None:  # the table needs its task
             changes["joint_limits.task"] = "gradient" if key == "joint_limits.gain" else "iterative"
+        if key.startswith("occluder.") and base.occluder is None:  # a whole disc (refused on the free camera)
+            changes = {"occluder.pose": A_SPHERE["pose"], "occluder.radius": 0.01, **changes}
         try:
             varied = base.with_(changes)
             varied_out = _outputs(varied, tmp_path / "varied")

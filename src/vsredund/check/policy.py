@@ -36,7 +36,7 @@ def default_spec(metric: str, value: Any, kind: str, *, converged: bool, toleran
     round-off around zero passes); for a converged run the final and minimum ‖e‖ only need to stay below
     the scenario's tolerance. Rendered runs: iterations ±5 % (at least 10), other counts ±10 % (at least 5),
     ``secondary_share`` ±0.02, floats ±5 % (at least 1e-6), pixel errors (``*_px*``) an upper bound of twice
-    the measured value (at least 0.1 px), joint margins a lower bound of half the measured one. Everything
+    the measured value (at least 0.1 px), margins (joint, occlusion) a lower bound of half the measured one. Everything
     else (bools, strings, lists, null) must be equal.
     """
     rendered = kind == RENDERED
@@ -57,10 +57,11 @@ def default_spec(metric: str, value: Any, kind: str, *, converged: bool, toleran
     v = sig(float(value), 6)
     if metric == "secondary_share":
         return {"value": v, "abs": 0.02 if rendered else 0.002}
-    if "_px" in metric and rendered:
-        return {"max": sig(max(0.1, 2.0 * abs(value)), 2)}
+    # margins first: min_occlusion_margin_px is a pixel quantity where larger is safer, not an error
     if "margin" in metric and rendered and value > 0:
         return {"min": sig(0.5 * value, 2)}
+    if "_px" in metric and rendered:
+        return {"max": sig(max(0.1, 2.0 * abs(value)), 2)}
     rel, floor = (0.05, 1e-6) if rendered else (1e-3, 1e-9)
     if rel * abs(v) < floor:
         return {"value": v, "abs": floor}
