@@ -21,7 +21,7 @@ def test_classic_projector_loses_the_target_to_the_occluder(run_scenario):
     # the detector is the truth: the run stopped with the disc on a corner, the last margins recorded shrink
     margin = traj["occlusion_margin_px"]
     seen = margin[~np.isnan(margin)]
-    assert seen[0] > 40.0 and seen[-1] < 15.0  # measured 49.3 px at entry, 1.5 px at the last row
+    assert seen[0] > 40.0 and seen[-1] < 15.0  # measured 57 px at entry, 1.5 px at the last row
     assert m["secondary_active_iterations"] == 0  # P_e filters the task out entirely (J_cam P_e = 0)
 
 

@@ -25,10 +25,16 @@ def _cmd_figure(args: argparse.Namespace) -> int:
         return EXIT_USAGE
     # Validate every scenario before running any, so a typo in the last name costs nothing.
     scenarios = [load_scenario(resolve_scenario(name)) for name in args.scenarios]
-    runs = []
+    from vsredund.record.snapshots import WristSnapshots
+
+    runs, snapshots = [], []
     for scenario in scenarios:
         t0 = time.perf_counter()
-        traj = build_loop(scenario).run()
+        loop = build_loop(scenario)
+        kept = WristSnapshots()  # wrist images (rendered runs only): three at most
+        loop.observers.append(kept)
+        traj = loop.run()
+        snapshots.append(kept.images())
         status = (
             "converged"
             if traj.converged
@@ -40,7 +46,7 @@ def _cmd_figure(args: argparse.Namespace) -> int:
 
     from vsredund.record.plots import plot_run
 
-    print(f"wrote {plot_run(runs, out)}")
+    print(f"wrote {plot_run(runs, out, snapshots)}")
     return EXIT_OK if all(traj.converged for _, traj in runs) else EXIT_FAILED
 
 

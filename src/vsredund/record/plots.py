@@ -1,7 +1,8 @@
 """Paper-style figures (matplotlib, Agg backend): one column per run, rows as in Fig. 2 / Fig. 3 of
 Marey & Chaumette 2010 — image-point trajectories, point errors, ‖e‖ (with λ̄), then the total, main
 and secondary camera velocities (translations in cm/s, rotations in deg/s), and for arms the joint
-positions against their limits."""
+positions against their limits. Runs with an occluder get its margin to the nearest feature [px] and a row
+of wrist images (where it enters, where it comes closest, the last frame) when snapshots are given."""
 
 from __future__ import annotations
 
@@ -14,7 +15,7 @@ matplotlib.use("Agg")  # headless: no display is ever needed to write a figure
 import matplotlib.pyplot as plt
 import numpy as np
 
-from vsredund.trajectory import Trajectory
+from vsredund.trajectory import OCCLUSION_MARGIN, Trajectory
 
 _TWIST_LABELS = ("vx", "vy", "vz", "wx", "wy", "wz")
 _COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown")
@@ -29,10 +30,16 @@ def _plot_twist(ax: plt.Axes, t: np.ndarray, twist: np.ndarray, title: str) -> N
     ax.set_ylabel("cm/s | deg/s", fontsize=7)
 
 
-def plot_run(runs: Sequence[tuple[str, Trajectory]], path: Path) -> Path:
-    """Write a figure with one column per (name, trajectory); returns the path written."""
+def plot_run(
+    runs: Sequence[tuple[str, Trajectory]],
+    path: Path,
+    snapshots: Sequence[Sequence[tuple[str, int, np.ndarray]]] | None = None,
+) -> Path:
+    """Write a figure with one column per (name, trajectory); returns the path written. ``snapshots``: per
+    run, the wrist images to show as (what, iteration, RGB image) (:class:`vsredund.record.snapshots`)."""
     has_arm = any(traj.joints is not None for _, traj in runs)
-    n_rows = 7 if has_arm else 6
+    has_occluder = any(OCCLUSION_MARGIN in traj.columns for _, traj in runs)
+    n_rows = (7 if has_arm else 6) + (2 if has_occluder else 0)
     n_cols = len(runs)
     fig, axes = plt.subplots(n_rows, n_cols, figsize=(3.4 * n_cols, 2.0 * n_rows), squeeze=False)
     for col, (name, traj) in enumerate(runs):
@@ -70,7 +77,9 @@ def plot_run(runs: Sequence[tuple[str, Trajectory]], path: Path) -> Path:
                 ax[6].set_title("joint positions, 0 = lower and 1 = upper limit", fontsize=8)
             else:  # a free camera in a figure with arms: no joints to show
                 ax[6].axis("off")
-        ax[5 if has_arm and traj.joints is None else -1].set_xlabel("iteration", fontsize=8)
+        if has_occluder:
+            _plot_occlusion(ax[-2], ax[-1], t, traj, None if snapshots is None else snapshots[col])
+        ax[5 if has_arm and traj.joints is None else (-3 if has_occluder else -1)].set_xlabel("iteration", fontsize=8)
         for a in ax:
             a.tick_params(labelsize=6)
             a.grid(alpha=0.3)
@@ -80,3 +89,26 @@ def plot_run(runs: Sequence[tuple[str, Trajectory]], path: Path) -> Path:
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def _plot_occlusion(
+    ax_margin: plt.Axes,
+    ax_images: plt.Axes,
+    t: np.ndarray,
+    traj: Trajectory,
+    images: Sequence[tuple[str, int, np.ndarray]] | None,
+) -> None:
+    """The occluder's margin to the nearest feature [px] (gaps: not in view), and the wrist images in a strip."""
+    if OCCLUSION_MARGIN in traj.columns:
+        ax_margin.plot(t, traj.column(OCCLUSION_MARGIN), color="k", lw=1.0)
+        ax_margin.axhline(0.0, color="tab:red", lw=0.8)
+        ax_margin.set_title("occluder's image to the nearest feature [px] (red: covered)", fontsize=8)
+        ax_margin.set_xlabel("iteration", fontsize=8)
+    else:
+        ax_margin.axis("off")
+    ax_images.axis("off")
+    if not images:
+        return
+    strip = np.concatenate([np.pad(img, ((0, 0), (0, 4), (0, 0)), constant_values=255) for _, _, img in images], 1)
+    ax_images.imshow(strip)
+    ax_images.set_title(" | ".join(f"{what}, it. {k}" for what, k, _ in images), fontsize=6)
