@@ -5,8 +5,8 @@ that re-running a free-camera or kinematic scenario gives bit-identical metrics.
 
 :class:`RowSummary` reduces the rows chunk by chunk, so that a run streamed to disk (whose rows are not kept
 in memory) gets the same metrics as one kept whole: every metric is a first/last/min/max/count, exact over
-any split into chunks, except the mean secondary share, for which the one column it needs is kept (8 bytes
-per iteration) and averaged once at the end, exactly as over the whole column.
+any split into chunks, except the two means of the secondary task, for which the columns they need are kept
+(8 bytes per iteration each) and averaged once at the end, exactly as over the whole columns.
 """
 
 from __future__ import annotations
@@ -32,6 +32,7 @@ class RowSummary:
         index = {name: i for i, name in enumerate(columns)}
         self._c_error, self._c_weight = index["error_norm"], index["projector_weight"]
         self._c_ratio, self._c_fallback, self._c_v = index["secondary_ratio"], index["fallback"], index["vx"]
+        self._c_fraction, self._c_g_norm = index["secondary_fraction"], index["g_norm"]
         self._c_q = index.get("q_1")
         self._joints, self._band_rho = joints, band_rho
         self.rows = 0
@@ -40,6 +41,7 @@ class RowSummary:
         self.max_v = self.max_w = 0.0
         self.min_margin = np.inf
         self._ratios: list[NDArray[np.float64]] = []
+        self._fractions: list[NDArray[np.float64]] = []  # only the rows where g ≠ 0
 
     def update(self, rows: NDArray[np.float64]) -> None:
         if not rows.shape[0]:
@@ -52,6 +54,7 @@ class RowSummary:
         self.min_error = min(self.min_error, float(error_norm.min()))
         self.active += int(np.count_nonzero(rows[:, self._c_weight] > SECONDARY_ACTIVE_WEIGHT))
         self._ratios.append(rows[:, self._c_ratio].copy())
+        self._fractions.append(rows[rows[:, self._c_g_norm] > 0.0, self._c_fraction])
         v = rows[:, self._c_v : self._c_v + 6]
         self.max_v = max(self.max_v, float(np.linalg.norm(v[:, :3], axis=1).max()))
         self.max_w = max(self.max_w, float(np.linalg.norm(v[:, 3:], axis=1).max()))
@@ -68,6 +71,11 @@ class RowSummary:
 
     def mean_ratio(self) -> float:
         return float(np.concatenate(self._ratios).mean()) if self.rows else 0.0
+
+    def mean_fraction(self) -> float:
+        """Mean of (P g)·g / ‖g‖² over the rows where g ≠ 0 (0 when g is zero all along)."""
+        fractions = np.concatenate(self._fractions) if self._fractions else np.zeros(0)
+        return float(fractions.mean()) if fractions.size else 0.0
 
 
 def compute_metrics(traj: Trajectory) -> dict[str, Any]:
@@ -87,6 +95,9 @@ def compute_metrics(traj: Trajectory) -> dict[str, Any]:
         # iteration for P_||e||; none for P_e) and a secondary task exists to benefit from it.
         "secondary_active_iterations": summary.active if traj.has_secondary else 0,
         "secondary_share": summary.mean_ratio() if traj.has_secondary and rows else 0.0,
+        # The realised fraction of g, (P g)·g / ‖g‖², averaged where g ≠ 0: unlike secondary_share it is not
+        # diluted by iterations without a secondary motion (a joint-limit task outside its band).
+        "realised_secondary_fraction": summary.mean_fraction() if traj.has_secondary else 0.0,
         "max_speed": summary.max_v,
         "max_angular_speed": summary.max_w,
         "fallback_iterations": summary.fallback,

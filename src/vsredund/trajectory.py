@@ -180,6 +180,8 @@ class TrajectoryRecorder:
             step.gain,
             float(step.degenerate),
             _secondary_ratio(step.qdot_secondary, step.g),
+            _secondary_fraction(step.qdot_secondary, step.g),
+            0.0 if step.g is None else float(np.linalg.norm(step.g)),
             scale,
         )
         if it.twists is not None:
@@ -215,6 +217,8 @@ _SCALARS = (
     "gain",
     "fallback",
     "secondary_ratio",
+    "secondary_fraction",
+    "g_norm",
     "saturation_scale",
 )
 
@@ -225,3 +229,14 @@ def _secondary_ratio(qdot_secondary: NDArray[np.float64], g: NDArray[np.float64]
         return 0.0
     g_norm = float(np.linalg.norm(g))
     return float(np.linalg.norm(qdot_secondary)) / g_norm if g_norm > 0.0 else 0.0
+
+
+def _secondary_fraction(qdot_secondary: NDArray[np.float64], g: NDArray[np.float64] | None) -> float:
+    """(P g)·g / ‖g‖²: the component of P g along g, as a fraction of g (0 without g).
+
+    For a symmetric P (P_e, P_‖e‖ and their blend, eq 2, 9, 24) it is gᵀPg/gᵀg ∈ [0, 1], the share of g
+    that is realised; it is 1 only when g lies in the range of P. ``g_norm`` (‖g‖) is logged beside it."""
+    if g is None:
+        return 0.0
+    g_norm2 = float(g @ g)
+    return float(qdot_secondary @ g) / g_norm2 if g_norm2 > 0.0 else 0.0

@@ -160,9 +160,10 @@ def compiled_control_law(
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], dict[str, float]]:
     """The compiled redundancy law for an arm: (q̇, q̇_main, P·g, scalars) for e (k), J (k×n), g (n or None).
 
-    ``scalars``: error_norm, switch_weight, law_weight, projector_weight, gain, fallback, secondary_ratio (the
-    logged quantities of :class:`vsredund.control.ControlStep`). For secondary tasks that do not read P
-    (constant twist or joint velocity, gradient joint-limit avoidance). Needs numba.
+    ``scalars``: error_norm, switch_weight, law_weight, projector_weight, gain, fallback, secondary_ratio,
+    secondary_fraction, g_norm (the logged quantities of :class:`vsredund.control.ControlStep`). For
+    secondary tasks that do not read P (constant twist or joint velocity, gradient joint-limit avoidance).
+    Needs numba.
     """
     e_arr = np.ascontiguousarray(e, dtype=np.float64)
     J_arr = np.ascontiguousarray(J, dtype=np.float64)
@@ -172,7 +173,7 @@ def compiled_control_law(
     g_arr = np.zeros(n) if g is None else np.ascontiguousarray(g, dtype=np.float64)
     if g_arr.shape != (n,):
         raise ValueError(f"g must have {n} components (one per joint), got shape {g_arr.shape}")
-    qdot_main, qdot_sec, scalars = np.empty(n), np.empty(n), np.empty(7)
+    qdot_main, qdot_sec, scalars = np.empty(n), np.empty(n), np.empty(9)
     loop.control_law(
         e_arr,
         J_arr,
@@ -190,7 +191,17 @@ def compiled_control_law(
         qdot_sec,
         scalars,
     )
-    names = ("error_norm", "switch_weight", "law_weight", "projector_weight", "gain", "fallback", "secondary_ratio")
+    names = (
+        "error_norm",
+        "switch_weight",
+        "law_weight",
+        "projector_weight",
+        "gain",
+        "fallback",
+        "secondary_ratio",
+        "secondary_fraction",
+        "g_norm",
+    )
     return qdot_main + qdot_sec, qdot_main, qdot_sec, dict(zip(names, scalars.tolist(), strict=True))
 
 

@@ -22,8 +22,8 @@ GAIN_CONSTANT, GAIN_ERROR_NORM, GAIN_BETA = 0, 1, 2  # λ0, λ0‖e‖, λ0 β (
 DEPTH_CURRENT, DEPTH_DESIRED, DEPTH_MEAN = 0, 1, 2
 RAN_OUT, CONVERGED, TARGET_LOST, NON_FINITE, DIVERGED = 0, 1, 2, 3, 4
 
-N_SCALARS = 10  # iteration … saturation_scale, then twist, main, sec (6 each), e, s: column_names(k, None)
-C_SAT, C_TWIST, C_MAIN, C_SEC, C_E = 9, 10, 16, 22, 28
+N_SCALARS = 12  # iteration … saturation_scale, then twist, main, sec (6 each), e, s: column_names(k, None)
+C_SAT, C_TWIST, C_MAIN, C_SEC, C_E = 11, 12, 18, 24, 30
 
 # Same constants as the reference (control/linalg.py, control/projectors.py, vision/features.py, spatial.py)
 PINV_RCOND = 1e-6
@@ -122,7 +122,8 @@ def control_law(
 
     As RedundancyController.compute: the degenerate case (e = 0 or e ∈ Ker(Jᵀ)) falls back to the
     classical law and projector; J⁺ keeps the singular values above 1e-6·σ_max. out_scalars receives
-    (‖e‖, λ̄, law weight, projector weight, λ, degenerate, ‖P g‖/‖g‖). work_A (k×n), work_V (n×n) are scratch.
+    (‖e‖, λ̄, law weight, projector weight, λ, degenerate, ‖P g‖/‖g‖, (P g)·g/‖g‖², ‖g‖). work_A (k×n),
+    work_V (n×n) are scratch.
     """
     k, n = J.shape
     ee = 0.0
@@ -187,6 +188,7 @@ def control_law(
     # P_‖e‖ g = g − Jᵀe (eᵀJ g)/(eᵀJJᵀe) (eq 9)
     g_norm2 = 0.0
     sec_norm2 = 0.0
+    sec_dot_g = 0.0
     for j in range(n):
         out_qdot_sec[j] = 0.0
     if has_g:
@@ -213,6 +215,7 @@ def control_law(
                 out_qdot_sec[j] -= coef * Jt_e[j]
         for j in range(n):
             sec_norm2 += out_qdot_sec[j] * out_qdot_sec[j]
+            sec_dot_g += out_qdot_sec[j] * g[j]
     out_scalars[0] = error_norm
     out_scalars[1] = weight
     out_scalars[2] = law_w
@@ -220,6 +223,8 @@ def control_law(
     out_scalars[4] = gain
     out_scalars[5] = 1.0 if degenerate else 0.0
     out_scalars[6] = math.sqrt(sec_norm2) / math.sqrt(g_norm2) if g_norm2 > 0.0 else 0.0
+    out_scalars[7] = sec_dot_g / g_norm2 if g_norm2 > 0.0 else 0.0  # (P g)·g / ‖g‖², trajectory.py
+    out_scalars[8] = math.sqrt(g_norm2)
 
 
 @njit
@@ -336,7 +341,7 @@ def free_camera_loop(
     qdot_sec = np.empty(n)
     qdot = np.empty(n)
     twist = np.empty(n)
-    scalars = np.empty(7)
+    scalars = np.empty(9)
     fallback_count = 0
     fallback_first = -1
     divergence_bound = np.inf
@@ -390,7 +395,7 @@ def free_camera_loop(
         row[0] = k
         row[1] = k * dt_s
         row[2:8] = scalars[:6]
-        row[8] = scalars[6]
+        row[8:11] = scalars[6:9]
         row[C_SAT] = 1.0
         for i in range(kf):
             row[C_E + i] = e[i]

@@ -1,0 +1,51 @@
+"""realised_secondary_fraction: (P g)·g / ‖g‖² logged per iteration, averaged where g ≠ 0, chunk by chunk."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from vsredund.control import ConstantJointVelocity, ControllerConfig, RedundancyController
+from vsredund.metrics import RowSummary
+from vsredund.trajectory import _secondary_fraction, _secondary_ratio, column_names
+
+
+def test_the_fraction_is_the_share_of_g_in_the_range_of_the_classic_projector():
+    # J = [I_3 | 0]: P_e = I − J⁺J keeps joints 4–6 only (eq 2). g = (1, 0, 0, 1, 0, 0): P g = (0, 0, 0, 1, 0, 0),
+    # (P g)·g = 1 and ‖g‖² = 2, so the realised fraction is 1/2 while ‖P g‖/‖g‖ = 1/√2.
+    J = np.hstack([np.eye(3), np.zeros((3, 3))])
+    g = np.array([1.0, 0, 0, 1.0, 0, 0])
+    step = RedundancyController(ControllerConfig(projector="classic"), [ConstantJointVelocity(g)]).compute(
+        np.array([0.1, 0.2, 0.3]), J
+    )
+    assert _secondary_fraction(step.qdot_secondary, step.g) == pytest.approx(0.5, abs=1e-12)
+    assert _secondary_ratio(step.qdot_secondary, step.g) == pytest.approx(2**-0.5, abs=1e-12)
+    assert _secondary_fraction(step.qdot_secondary, None) == 0.0
+
+
+def _rows(fractions: list[float], g_norms: list[float]) -> tuple[list[str], np.ndarray]:
+    columns = column_names(8, None)
+    rows = np.zeros((len(fractions), len(columns)))
+    rows[:, columns.index("secondary_fraction")] = fractions
+    rows[:, columns.index("g_norm")] = g_norms
+    return columns, rows
+
+
+def test_the_mean_skips_the_iterations_without_g_and_does_not_depend_on_the_chunks():
+    # fractions 0.5, (g = 0), 1.0, 0.25 where g ≠ 0: mean (0.5 + 1 + 0.25)/3 = 0.583…; over every row it would be
+    # 1.75/4 = 0.4375
+    columns, rows = _rows([0.5, 0.0, 1.0, 0.25], [2.0, 0.0, 0.1, 3.0])
+    whole = RowSummary(columns, None, None)
+    whole.update(rows)
+    chunked = RowSummary(columns, None, None)
+    for chunk in (rows[:1], rows[1:3], rows[3:]):
+        chunked.update(chunk)
+    assert whole.mean_fraction() == pytest.approx(1.75 / 3, abs=1e-15)
+    assert chunked.mean_fraction() == whole.mean_fraction()
+
+
+def test_a_run_where_g_is_zero_all_along_has_fraction_zero():
+    columns, rows = _rows([0.0, 0.0], [0.0, 0.0])
+    summary = RowSummary(columns, None, None)
+    summary.update(rows)
+    assert summary.mean_fraction() == 0.0
