@@ -95,6 +95,13 @@ def test_update_writes_a_golden_file_that_then_passes(tmp_path, capsys):
     assert golden["metrics"]["converged"] == {"equals": False}
     assert golden["metrics"]["iterations"] == {"value": 300, "abs": 2}
     assert main(["check", str(path), "--golden", str(gdir)]) == 0
+    # the written file is an expectation, not a copy of any run: the same scenario with its gain 0.5 -> 0.55
+    # (a different error at iteration 300) must fail against it
+    gain = path.read_text(encoding="utf-8").replace("gain = 0.5 ", "gain = 0.55 ", 1)
+    assert gain != path.read_text(encoding="utf-8")
+    path.write_text(gain, encoding="utf-8")
+    assert main(["check", str(path), "--golden", str(gdir)]) == 1
+    assert "REGRESSION tmp-check: " in capsys.readouterr().out
 
 
 def test_update_through_the_cli_keeps_hand_set_tolerances(tmp_path, capsys):

@@ -98,6 +98,10 @@ def _keys() -> list[tuple[str, Any]]:
     return keys
 
 
+# every key but those that name the run (INFORMATIONAL) or select the plant: the knobs of a run
+_KNOBS = [(key, annotation) for key, annotation in _keys() if key not in INFORMATIONAL and key != "plant"]
+
+
 def _obstacle_changes(scenario: Scenario, key: str) -> dict[str, Any]:
     """The whole [[obstacles]] array with key changed in its first entry (shape: a box of the sphere's size)."""
     entries = scenario.to_mapping()["obstacles"] or [A_SPHERE]
@@ -164,10 +168,8 @@ _BASE_OUTPUTS: dict[tuple[str, str], tuple[bytes, bytes]] = {}
 
 
 @pytest.mark.parametrize("plant", ["free-camera", *ARMS])
-@pytest.mark.parametrize(("key", "annotation"), _keys(), ids=[k for k, _ in _keys()])
+@pytest.mark.parametrize(("key", "annotation"), _KNOBS, ids=[k for k, _ in _KNOBS])
 def test_every_key_changes_the_run_or_is_refused(plant, key, annotation, tmp_path):
-    if key in INFORMATIONAL or key == "plant":
-        pytest.skip(f"{key} names the run or selects the plant: not a knob of the run")
     base = _base(plant, key)
     if plant in ARMS and key in RENDERED_ONLY and "occluder" not in key and key != "vision.desired":
         # also refused without rendered features

@@ -8,18 +8,16 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import rerun as rr
+from rrd_helpers import read_rrd
 
 from vsredund.cli import main
 from vsredund.config import load_scenario, scenarios_dir
 from vsredund.record.files import read_trajectory_csv
+from vsredund.record.rerun import RerunObserver
+from vsredund.record.rerun import paths as rl
 from vsredund.robot.kinematics import ArmKinematics
 from vsredund.sim.arm_plant import ArmLinks
-
-rr = pytest.importorskip("rerun")
-from rrd_helpers import read_rrd  # noqa: E402
-
-from vsredund.record.rerun import RerunObserver  # noqa: E402
-from vsredund.record.rerun import paths as rl  # noqa: E402
 
 N_ITERATIONS = 20  # the meshes and link poses themselves are checked in tests/sim/test_link_meshes.py
 

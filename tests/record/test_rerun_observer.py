@@ -7,19 +7,17 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import rerun as rr
+from rerun.chunk import RrdReader
+from rrd_helpers import read_rrd
 
 from vsredund.cli import main
 from vsredund.config import scenarios_dir
 from vsredund.plant import Applied, LinkMesh, Measurement, Plant, PlantInfo, PlantReport
 from vsredund.record.files import read_trajectory_csv
+from vsredund.record.rerun import RerunObserver, grpc_url
+from vsredund.record.rerun import paths as rl
 from vsredund.spatial import inverse
-
-rr = pytest.importorskip("rerun")
-from rerun.chunk import RrdReader  # noqa: E402
-from rrd_helpers import read_rrd  # noqa: E402
-
-from vsredund.record.rerun import RerunObserver, grpc_url  # noqa: E402
-from vsredund.record.rerun import paths as rl  # noqa: E402
 
 N_ITERATIONS = 40
 

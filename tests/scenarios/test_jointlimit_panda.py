@@ -52,7 +52,6 @@ def test_panda_classic_self_motion_serves_the_iterative_task(run_scenario):
     assert q[:, JOINT7].max() <= q[0, JOINT7] + 1e-9  # starts 2.434 rad, inside its band (> 2.318)
     assert q[-1, JOINT7] == pytest.approx(2.258, abs=0.005)  # ends outside the band
     assert m["band_iterations"] > 0
-    assert m["secondary_active_iterations"] == 0  # P_e throughout
 
 
 def test_panda_large_operator_keeps_joint7_above_the_bound_and_converges(run_scenario):

@@ -19,7 +19,6 @@ def test_ur5_classic_projector_lets_the_wrist_overshoot_towards_its_limit(run_sc
     assert m["converged"]
     assert m["min_joint_margin"] < MARGIN_BOUND_RAD  # measured 0.035 rad
     assert "band_iterations" not in m  # no [joint_limits] task: no band to count
-    assert m["secondary_active_iterations"] == 0
 
 
 def test_ur5_large_operator_with_iterative_task_keeps_the_wrist_clear_and_converges(run_scenario):

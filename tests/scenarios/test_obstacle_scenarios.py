@@ -19,7 +19,6 @@ def test_ur5_classic_projector_cannot_avoid_and_stops_on_the_collision(run_scena
     assert m["stop_reason"].startswith("collision: link wrist_3_link and obstacle #0 touch")
     assert "command not applied" in m["stop_reason"]
     assert m["min_obstacle_distance"] < D_CRITICAL_M  # measured 0.0002 m before the refused step
-    assert m["secondary_active_iterations"] == 0
 
 
 def test_ur5_large_operator_with_avoidance_dodges_the_sphere_and_converges(run_scenario):

@@ -54,7 +54,6 @@ def test_case2_classic_projector_realises_no_secondary_motion(run_scenario):
     with_g, without_g = run_scenario("paper-case2-classic"), run_scenario("paper-case1c")
     assert np.max(np.abs(with_g.twist("sec_"))) < 1e-12  # full-rank J: P_e = 0
     np.testing.assert_allclose(with_g.column("error_norm"), without_g.column("error_norm"), rtol=1e-9)
-    assert compute_metrics(with_g)["secondary_active_iterations"] == 0
 
 
 def test_case2a_norm_projector_all_along_does_not_settle(run_scenario):

@@ -32,8 +32,8 @@ print(json.dumps(compute_metrics(traj), default=float))
 
 def _path(name: str):
     paths = scenario_paths()
-    if name not in paths:
-        pytest.skip(f"scenario {name} does not exist yet (vsredund/data/scenarios/{name}.toml)")
+    # a renamed scenario must fail here, not skip: the determinism claim would silently lose its subject
+    assert name in paths, f"scenario {name} is not bundled (vsredund/data/scenarios/{name}.toml): rename it here"
     return paths[name]
 
 

@@ -18,7 +18,7 @@ from vsredund.sweep.execute import run_sweep
 from vsredund.sweep.results import PARTS_DIR, read_results
 from vsredund.sweep.spec import load_spec
 
-pytest.importorskip("distributed")
+pytest.importorskip("distributed", reason="dask.distributed is not installed (the 'distributed' extra)")
 pytestmark = pytest.mark.slow
 DASK = Path(sys.executable).with_name("dask")
 

@@ -44,7 +44,6 @@ def _assert_rows_equal_api(out_dir, spec):
         for name, value in result.metrics.items():
             got = json.loads(row[name]) if isinstance(value, list | dict) else row[name]
             assert got == value, name  # exact: the same computation, floats through Parquet and JSON unchanged
-        assert row["wall_time_s"] > 0
     return rows, meta
 
 

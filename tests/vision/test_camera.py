@@ -170,7 +170,8 @@ def test_synthetic_renderer_matches_mujoco_pixel_for_pixel():
     """The whole convention at once: MuJoCo's fovy, the vision/MuJoCo camera flip and the pixel-centre
     principal point make the analytic square, rasterised by :mod:`vsredund.vision.synthetic`, identical to
     MuJoCo's own non-antialiased render of it."""
-    mujoco = pytest.importorskip("mujoco")
+    import mujoco  # a hard dependency: imported here only to keep this module light
+
     scene = """<mujoco><visual><quality offsamples="0"/>
       <headlight ambient="1 1 1" diffuse="0 0 0" specular="0 0 0"/></visual>
       <worldbody>
