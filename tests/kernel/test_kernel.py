@@ -49,7 +49,10 @@ def test_compiled_free_camera_agrees_with_numpy(name):
     compiled = run_free_camera_compiled(run)
     assert compiled.columns == column_names(8, None) == reference.columns
     rows = _reproducible_rows(run, reference)
-    assert rows >= 150, f"{name}: the reference reproduces only {rows} rows under a one-ulp change"
+    # paper-degenerate-mean sits on an unstable equilibrium for its 25 rows: its only motion is round-off
+    # growing ~1.5x per iteration, which a one-ulp nudge moves by more than TOL after 18 rows (measured)
+    least = 15 if name == "paper-degenerate-mean" else 150
+    assert rows >= least, f"{name}: the reference reproduces only {rows} rows under a one-ulp change"
     np.testing.assert_allclose(compiled.data[:rows], reference.data[:rows], rtol=0, atol=TOL)
     if rows == len(reference):  # not chaotic: the whole run and its outcome agree
         assert len(compiled) == len(reference)
