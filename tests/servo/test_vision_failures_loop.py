@@ -156,7 +156,18 @@ def _too_small(image: np.ndarray, corners_px: np.ndarray) -> None:
     fill_convex_polygon(image, centre + 0.12 * (corners_px - centre), 0)
 
 
+def _jumped_to_a_distractor(image: np.ndarray, corners_px: np.ndarray) -> None:
+    # From K on the target is hidden and an equal square shows one and a half sides beside it (towards the
+    # side with room): the only square in view, far beyond a frame's motion, as if the detector had latched
+    # onto another blob. The tracker must refuse it rather than servo on it.
+    image[:] = BACKGROUND_GREY
+    side, centre = _side_px(corners_px), corners_px.mean(axis=0)
+    shift = 1.5 * side if centre[0] + 2.0 * side < image.shape[1] else -1.5 * side
+    fill_convex_polygon(image, corners_px + np.array([shift, 0.0]), 0)
+
+
 STOPS: dict[str, tuple[Corruption, DetectionFailure]] = {
+    "jumped to a distractor": (_target_then(_jumped_to_a_distractor), DetectionFailure.JUMPED),
     "partly out of view": (_out_of_view, DetectionFailure.AT_BORDER),
     "white blob over a corner": (_target_then(_white_disc_over_a_corner), DetectionFailure.OCCLUDED),
     "black blob over an edge": (_target_then(_black_disc_over_an_edge), DetectionFailure.OCCLUDED),
