@@ -103,7 +103,9 @@ def test_joint_limit_stop_is_safe_recorded_and_exit_code_1(tmp_path):
     metrics = json.loads((out / "metrics.json").read_text())
     assert not metrics["converged"]
     assert "joint limit" in metrics["stop_reason"] and "panda_joint1" in metrics["stop_reason"]
-    assert metrics["min_joint_margin"] >= 0.0
+    # it started 0.05 rad from the limit and was pushed towards it before the refused step (the plant never
+    # lets it cross, so ">= 0" alone could not fail)
+    assert metrics["iterations"] > 1 and metrics["min_joint_margin"] < 0.05
     assert (out / "trajectory.csv").exists()
 
 
