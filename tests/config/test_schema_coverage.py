@@ -107,6 +107,10 @@ def _keys() -> list[tuple[str, Any]]:
     return keys
 
 
+# every key but those that name the run (INFORMATIONAL) or select the plant: the knobs of a run
+_KNOBS = [(key, annotation) for key, annotation in _keys() if key not in INFORMATIONAL and key != "plant"]
+
+
 def _obstacle_changes(scenario: Scenario, key: str) -> dict[str, Any]:
     """The whole [[obstacles]] array with key changed in its first entry (shape: a box of the sphere's size)."""
     entries = scenario.to_mapping()["obstacles"] or [A_SPHERE]
@@ -172,12 +176,8 @@ def _outputs(scenario: Scenario, out) -> tuple[bytes, bytes]:
 _BASE_OUTPUTS: dict[tuple[str, str], tuple[bytes, bytes]] = {}
 
 
-# name, description and plant name the run or select the plant: they are not knobs of a run
-KNOBS = [(k, a) for k, a in _keys() if k not in INFORMATIONAL | {"plant"}]
-
-
 @pytest.mark.parametrize("plant", ["free-camera", *ARMS])
-@pytest.mark.parametrize(("key", "annotation"), KNOBS, ids=[k for k, _ in KNOBS])
+@pytest.mark.parametrize(("key", "annotation"), _KNOBS, ids=[k for k, _ in _KNOBS])
 def test_every_key_changes_the_run_or_is_refused(plant, key, annotation, tmp_path):
     base = _base(plant, key)
     if plant in ARMS and key in RENDERED_ONLY and "occluder" not in key and key != "vision.desired":

@@ -49,7 +49,10 @@ def test_compiled_free_camera_agrees_with_numpy(name):
     compiled = run_free_camera_compiled(run)
     assert compiled.columns == column_names(8, None) == reference.columns
     rows = _reproducible_rows(run, reference)
-    assert rows >= 150, f"{name}: the reference reproduces only {rows} rows under a one-ulp change"
+    # paper-degenerate-mean sits on an unstable equilibrium for its 25 rows: its only motion is round-off
+    # growing ~1.5x per iteration, which a one-ulp nudge moves by more than TOL after 18 rows (measured)
+    least = 15 if name == "paper-degenerate-mean" else 150
+    assert rows >= least, f"{name}: the reference reproduces only {rows} rows under a one-ulp change"
     np.testing.assert_allclose(compiled.data[:rows], reference.data[:rows], rtol=0, atol=TOL)
     if rows == len(reference):  # not chaotic: the whole run and its outcome agree
         assert len(compiled) == len(reference)
@@ -110,6 +113,8 @@ def test_compiled_arm_law_agrees_with_the_controller(config, seed):
     assert scalars["error_norm"] == pytest.approx(np.linalg.norm(e), abs=TOL)
     assert scalars["law_weight"] == pytest.approx(step.law_weight, abs=TOL)
     assert scalars["secondary_ratio"] == pytest.approx(np.linalg.norm(step.projector @ g) / np.linalg.norm(g), abs=TOL)
+    assert scalars["secondary_fraction"] == pytest.approx((step.projector @ g) @ g / (g @ g), abs=TOL)
+    assert scalars["g_norm"] == pytest.approx(np.linalg.norm(g), abs=TOL)
 
 
 def test_compiled_arm_law_cuts_small_singular_values_like_pinv():

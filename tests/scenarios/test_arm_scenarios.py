@@ -24,7 +24,11 @@ def test_arm_scenarios_converge_inside_the_limits(run_scenario, name):
     m = compute_metrics(traj)
     assert m["converged"], m["events"]
     assert m["final_error_norm"] < load_scenario(SCENARIOS / f"{name}.toml").tolerance
-    assert m["min_joint_margin"] > 0.0
+    # the metric is the smallest distance to either limit over every logged q (derived here from the rows)
+    joints = traj.joints
+    q = traj.block("q_", len(joints.names), start=1)
+    margin = np.minimum(q - joints.q_min_rad, joints.q_max_rad - q).min()
+    assert m["min_joint_margin"] == pytest.approx(margin, abs=1e-12)
     assert m["stop_reason"] is None
     assert not any("MuJoCo" in e for e in m["events"])
 
@@ -99,7 +103,9 @@ def test_joint_limit_stop_is_safe_recorded_and_exit_code_1(tmp_path):
     metrics = json.loads((out / "metrics.json").read_text())
     assert not metrics["converged"]
     assert "joint limit" in metrics["stop_reason"] and "panda_joint1" in metrics["stop_reason"]
-    assert metrics["min_joint_margin"] >= 0.0
+    # it started 0.05 rad from the limit and was pushed towards it before the refused step (the plant never
+    # lets it cross, so ">= 0" alone could not fail)
+    assert metrics["iterations"] > 1 and metrics["min_joint_margin"] < 0.05
     assert (out / "trajectory.csv").exists()
 
 
