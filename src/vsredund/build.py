@@ -264,7 +264,7 @@ def build_arm_loop(scenario: Scenario) -> ServoLoop:
     sim = None
     rendered = scenario.features is FeatureSource.RENDERED
     if scenario.robot.mode is RobotMode.DYNAMIC or rendered or scenario.obstacles:
-        from vsredund.sim.mujoco import MujocoArm
+        from vsredund.sim.mujoco import pool
 
         samples = None
         if rendered:
@@ -272,7 +272,8 @@ def build_arm_loop(scenario: Scenario) -> ServoLoop:
             from vsredund.vision.rendered import MSAA_SAMPLES
 
             samples = MSAA_SAMPLES if scenario.vision.antialiasing is Antialiasing.MSAA else 0
-        sim = MujocoArm(kin.description, offscreen_samples=samples, obstacles=_obstacle_geoms(scenario))
+        # the process's built arm of this scene when it has one (reset: as if just built), with its GL contexts
+        sim = pool.lease(kin.description, offscreen_samples=samples, obstacles=_obstacle_geoms(scenario))
         sim.set_target(T_world_target, scenario.target.side_m)
     source: FeatureSourceContract = AnalyticFeatures(corners)
     extra_metrics: dict[str, float] = {}
@@ -300,6 +301,10 @@ def build_arm_loop(scenario: Scenario) -> ServoLoop:
         gravity_compensation=scenario.robot.gravity_compensated,
         obstacles=distances,
     )
+    if sim is not None:
+        from vsredund.sim.mujoco import pool
+
+        pool.give_back_when_collected(plant, sim)  # the plant owns the arm for this run
     tasks = secondary_tasks(scenario, kin.q_min, kin.q_max)
     return _servo_loop(scenario, plant, s_star, Z_star, tasks, extra_metrics)
 
@@ -337,6 +342,8 @@ def _rendered_source(
 
     cam = scenario.camera
     camera = PinholeCamera(cam.width_px, cam.height_px, cam.fovy_deg)
+    k = _supersample(scenario)
+    sim.renderer.prepare(cam.width_px * k, cam.height_px * k)  # the GL context now, not in the first iteration
     T_cam_target_desired = T_cam_target_goal  # the IPPE prior of the first estimated pose
     if scenario.vision.desired is DesiredSource.TAUGHT:
         s_star, Z_star, T_cam_target_desired = _taught_desired(
@@ -356,6 +363,6 @@ def _rendered_source(
         estimate_depth=scenario.controller.depth is DepthChoice.ESTIMATED,
         T_cam_target_prior=T_cam_target_desired,
         occluder_iteration=None if occluder_at is None else round(occluder_at / scenario.dt_s),
-        supersample=_supersample(scenario),
+        supersample=k,
     )
     return source, s_star, Z_star, camera

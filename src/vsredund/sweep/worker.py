@@ -1,8 +1,9 @@
 """What a sweep worker does with a batch of runs: run each, and turn its outcome into one plain record.
 
 A worker process lives for the whole sweep and runs many batches; a run that raises becomes a record with
-status "error" and the message, never a crash of the worker. (Arms still build their MuJoCo model and
-renderer per run: keeping them per worker is a later optimisation.)"""
+status "error" and the message, never a crash of the worker. Arm runs keep their MuJoCo model and GL contexts
+for the whole worker: :mod:`vsredund.sim.mujoco.pool` hands each run the worker's built arm of that scene, reset
+to a fresh build's state."""
 
 from __future__ import annotations
 

@@ -96,6 +96,11 @@ class ArmRenderer:
             self._contexts[key] = renderer
         return renderer
 
+    def prepare(self, width: int, height: int) -> None:
+        """Make the GL context of this image size now (a few hundred ms on the software rasteriser), e.g. when
+        a loop is built, so that it is not paid inside the first iteration."""
+        self._context(width, height)
+
     def wrist(self, fovy_deg: float, width: int, height: int) -> NDArray[np.uint8]:
         """The wrist camera's image (uint8 RGB, height×width×3, row 0 at the top)."""
         self.model.cam_fovy[self.wrist_camera_id] = fovy_deg

@@ -114,6 +114,26 @@ class MujocoArm:
             offscreen_samples=offscreen_samples,
         )
         self.set_target(desc.T_world_target, desc.target_side_m)
+        # What reset() puts back: every writable array of the model as built (a run changes the servo gains, the
+        # target's and the occluder's sizes, the wrist's fovy). The views stay valid: MuJoCo never reallocates.
+        self._model_arrays: dict[str, NDArray[np.generic]] = {
+            name: value
+            for name in dir(m)
+            if isinstance(value := getattr(m, name), np.ndarray) and value.flags.writeable
+        }
+        self._model_as_built = {name: array.copy() for name, array in self._model_arrays.items()}
+
+    def reset(self) -> None:
+        """Back to the state of a fresh build of the same arguments — the model's arrays as built, MjData reset
+        (time, warm start, warnings, mocap poses), the arm at home, the default target — keeping the compiled
+        model and the GL contexts, so that a process running many scenarios builds them once
+        (:mod:`vsredund.sim.mujoco.pool`)."""
+        for name, array in self._model_arrays.items():
+            array[...] = self._model_as_built[name]
+        mujoco.mj_resetData(self.model, self.data)
+        self.set_q(self.description.q_home)
+        self.kv = self._update_servo_gains()
+        self.set_target(self.description.T_world_target, self.description.target_side_m)
 
     def _resolve_ids(self) -> None:
         """Every id the methods use, looked up by name once; scene.xml's names are checked here."""
