@@ -246,6 +246,44 @@ def bench_rendered(
     return out
 
 
+def bench_arm_reuse(name: str = "panda-case3e", runs: int = 8, iterations: int = 50) -> dict[str, float]:
+    """Wall time per run of one sweep worker's batch of `runs` rendered runs of `name` (each `iterations` long,
+    :func:`vsredund.sweep.worker.run_batch` in this process): every run on the process's pooled arm (built
+    once, :mod:`vsredund.sim.mujoco.pool`), and every run building its own model and GL context (the pool
+    emptied after each run, as before the pool existed). Their difference is the per-run overhead saved."""
+    import gc
+
+    from vsredund.api import Result, run
+    from vsredund.config import load_scenario, resolve_scenario
+    from vsredund.sim.mujoco import pool
+    from vsredund.sweep.worker import run_batch
+
+    scenario = load_scenario(resolve_scenario(name)).with_(max_iterations=iterations)
+    batch = [(str(i), scenario) for i in range(runs)]
+
+    def fresh_build(sc: Scenario) -> Result:
+        result = run(sc)
+        gc.collect()  # the plant is collected: its arm is in the pool, and clear() drops it
+        pool.clear()
+        return result
+
+    out = {}
+    for label, runner in (("each run builds its arm", fresh_build), ("pooled arm", run)):
+        gc.collect()
+        pool.clear()
+        run(scenario)  # imports, numba/pinocchio caches, and (pooled) the arm itself: outside the timing
+        t0 = time.perf_counter()
+        outcomes = run_batch(batch, runner)
+        out[f"rendered sweep batch, {runs} x {name} ({iterations} it.), {label}: per run"] = (
+            time.perf_counter() - t0
+        ) / runs
+        if any(o["status"] == "error" for o in outcomes):
+            raise RuntimeError(f"bench_arm_reuse: a run failed: {outcomes}")
+    fresh, pooled = out.values()
+    out["per-run overhead saved by the pool"] = fresh - pooled
+    return out
+
+
 def bench_streamed_memory(iterations: tuple[int, ...] = (1_000, 10_000, 100_000)) -> dict[str, float]:
     """Peak Python heap (MB, tracemalloc) of a free-camera run streamed to disk (`run(..., out=DIR)`, as
     `vsredund run --out` does) against the number of iterations, and of the same longest run kept in
@@ -284,7 +322,15 @@ def main(argv: list[str] | None = None) -> int:
     print_engine_ratios(engines)
     if not args.engines_only:
         print()
-        _print({**bench_control_law(), **bench_free_camera(), **bench_arm_kinematic(), **bench_rendered()})
+        _print(
+            {
+                **bench_control_law(),
+                **bench_free_camera(),
+                **bench_arm_kinematic(),
+                **bench_rendered(),
+                **bench_arm_reuse(),
+            }
+        )
         for label, megabytes in bench_streamed_memory().items():
             print(f"{label}  {megabytes:8.2f}")
     return 0

@@ -65,17 +65,16 @@ class WristRenderer(Protocol):
 
 
 # Antialiasing of the wrist image ([vision] antialiasing). Without it an axis-aligned edge (the desired pose
-# is fronto-parallel) is only known to ±½ px. Measured on this 2-core machine (EGL software rasteriser, quiet,
-# `python -m vsredund.bench`, GL context made outside the timing), 320×240, panda-case3e:
-#   "none":        render 1.6 ms, iteration 2.9 ms; 0.68 px mean / 1.27 px max corner error: does not reach 2e-3;
-#   "msaa" (4×):   render 3.7 ms, iteration 5.3 ms (most of the render is MuJoCo's multisample read-back,
-#                  mjr_readPixels); 0.088 / 0.26 px; the camera's velocities match the analytic run's;
+# is fronto-parallel) is only known to ±½ px. Measured on this 2-core machine (EGL software rasteriser, load
+# ≈ 7, `python -m vsredund.bench`, GL context made outside the timing), 320×240, panda-case3e:
+#   "none":        render 1.3 ms, iteration 2.7 ms; 0.68 px mean / 1.27 px max corner error: does not reach 2e-3;
+#   "msaa" (4×):   render 2.9 ms, iteration 4.2 ms (with the skybox left out where the floor hides it,
+#                  sim/mujoco/render.py); 0.088 / 0.26 px; the camera's velocities match the analytic run's;
 #   "supersample": a 2× larger render without MSAA averaged down with cv2.INTER_AREA (an exact box filter, so
 #                  low-res pixel (i, j) is the mean of high-res 2i..2i+1, 2j..2j+1 and the pixel-centre
-#                  convention of vision/camera.py holds): render 3.9 ms, iteration 4.8 ms; 0.106 / 0.44 px, but
+#                  convention of vision/camera.py holds): render 3.4 ms, iteration 6.5 ms; 0.106 / 0.44 px, but
 #                  axis-aligned edges move in ½-px steps, so the angular velocity spikes (2.4× the analytic max on
-#                  panda-classic). Default "msaa": the accurate one, and inside the 6 ms aim.
-# Under load (other processes on the 2 cores) these times grow by up to 60 %.
+#                  panda-classic). Default "msaa": the accurate one, and now the faster antialiasing too.
 MSAA_SAMPLES = 4  # the software rasteriser gives offsamples = 1, 2, 4 and 8 the same 4-sample image
 SUPERSAMPLE = 2
 
