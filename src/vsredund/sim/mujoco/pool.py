@@ -8,8 +8,9 @@ leased arm is never shared by two live runs. Arms are kept per thread too: a GL 
 thread at a time. The pooled arms' GL contexts are freed at exit, before MuJoCo's EGL display is terminated
 (both are atexit hooks, run last-registered first: ours is registered on the first return, after the display's,
 which is registered when the first GL context is made).
-Measured (a rendered sweep of 8 panda-case3e runs in one process, README *Rendered images*): the build and
-the first frame of a run cost ~0.3–0.5 s without the pool, ~10 ms with it.
+Measured (`vsredund.bench.bench_arm_reuse`: a worker's batch of 8 rendered panda-case3e runs of 50 iterations,
+2-core machine under load): 445–453 ms a run when each builds its arm, 217–299 ms with the pool, i.e.
+150–230 ms saved a run (the scene's compilation, the GL context, MuJoCo's render context and scene).
 """
 
 from __future__ import annotations
