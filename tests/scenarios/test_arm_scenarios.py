@@ -131,7 +131,9 @@ def test_render_command_writes_both_views(tmp_path):
 def test_registry_every_scenario_runs_headless_without_nan_or_warning(run_scenario, name):
     traj = run_scenario(name)
     assert len(traj) > 0
-    assert np.all(np.isfinite(traj.data))
+    # occlusion_margin_px (scenarios with an occluder) is NaN, "no value", while the disc is out of view
+    measured = [i for i, name in enumerate(traj.columns) if name != "occlusion_margin_px"]
+    assert np.all(np.isfinite(traj.data[:, measured]))
     assert not any("MuJoCo warnings" in e for e in traj.events)
 
 

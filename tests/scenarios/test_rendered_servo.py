@@ -84,7 +84,9 @@ def test_lost_target_stops_safely_with_the_right_reason(tmp_path, name, reason, 
     it = data[:, header.index("iteration")]
     assert it.tolist() == list(range(iteration))
     assert np.all(data[:, header.index("saturation_scale")] > 0.0)
-    assert np.all(np.isfinite(data))
+    # occlusion_margin_px (scenarios with an occluder) is NaN, "no value", while the disc is out of view
+    measured = [i for i, name in enumerate(header) if name != "occlusion_margin_px"]
+    assert np.all(np.isfinite(data[:, measured]))
 
 
 def test_nothing_is_applied_after_the_target_is_lost():
