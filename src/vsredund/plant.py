@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Protocol
+from typing import TYPE_CHECKING, NamedTuple, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -34,8 +34,10 @@ __all__ = [
 ]
 
 
-@dataclass(frozen=True)
-class Measurement:
+class Measurement(NamedTuple):
+    """What the plant gives at one iteration (made every iteration: a NamedTuple, immutable and several
+    times cheaper to build than a frozen dataclass)."""
+
     s: NDArray[np.float64]  # features, normalised image coordinates (2N)
     Z: NDArray[np.float64]  # depths used for the interaction matrix (N, m)
     T_cam_target: NDArray[np.float64]  # true target pose in the camera frame (4×4), for recorders and truth
@@ -49,8 +51,9 @@ class Measurement:
     proximity: Proximity | None = None  # robot–obstacle distances and their Jacobians, where there are obstacles
 
 
-@dataclass(frozen=True)
-class Applied:
+class Applied(NamedTuple):
+    """What the plant did with one command (made every iteration, hence a NamedTuple)."""
+
     twist_cam: NDArray[np.float64]  # camera twist actually applied over the period (m/s, rad/s)
     qdot: NDArray[np.float64]  # joint velocity actually applied (= twist for the free camera)
     scale: float  # saturation factor applied to the whole command (1 when not saturated)

@@ -10,10 +10,11 @@ trajectory recorder (columns by name) and to the observers, and returns the :cla
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from enum import Enum
-from typing import Protocol
+from typing import NamedTuple, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -51,9 +52,9 @@ class Outcome(Enum):
     STOPPED = "stopped"  # a safe stop (diverged, non-finite command, the plant refused): nothing applied
 
 
-@dataclass(frozen=True)
-class Iteration:
-    """Everything iteration k produced; the recorder maps its fields to trajectory.csv columns."""
+class Iteration(NamedTuple):
+    """Everything iteration k produced; the recorder maps its fields to trajectory.csv columns. One per
+    iteration: a NamedTuple, immutable and several times cheaper to build than a frozen dataclass."""
 
     k: int
     time_s: float
@@ -131,11 +132,14 @@ class ServoLoop:
 
         twist = step.qdot if m.J_cam is None else m.J_cam @ step.qdot
         v, w = twist[:3], twist[3:]
-        if not np.all(np.isfinite(step.qdot)):
+        v2, w2 = float(v @ v), float(w @ w)
+        # finite ‖v‖², ‖ω‖² imply a finite q̇ (a non-finite q̇_i makes the twist non-finite through J_cam, inf·0
+        # being NaN): the component-wise test runs only when a square is not finite (NaN, inf or overflow)
+        if not (math.isfinite(v2) and math.isfinite(w2)) and not np.isfinite(step.qdot).all():
             reason = f"non-finite command at iteration {k}"
         elif (
-            v @ v > self._v2_bound
-            or w @ w > self._w2_bound
+            v2 > self._v2_bound
+            or w2 > self._w2_bound
             or (m.J_cam is not None and float(np.abs(step.qdot).max()) > self.max_command_joint_speed_rad_s)
         ):
             reason = self._runaway_reason(k, twist, step, m, J)

@@ -92,7 +92,8 @@ def exp_se3(twist: NDArray[np.float64], dt_s: float) -> NDArray[np.float64]:
     V = sinc θ·I + (1 − cos θ)/θ²·[u]× + (θ − sin θ)/θ³·uuᵀ (u = θu here, not normalised), evaluated on
     scalars: the loop calls it every iteration and six floats do not need numpy.
     """
-    vx, vy, vz, ux, uy, uz = (float(c) * dt_s for c in twist[:6])  # v·dt and θu = ω·dt
+    vx, vy, vz, wx, wy, wz = np.asarray(twist, dtype=np.float64)[:6].tolist()
+    vx, vy, vz, ux, uy, uz = vx * dt_s, vy * dt_s, vz * dt_s, wx * dt_s, wy * dt_s, wz * dt_s  # v·dt, θu = ω·dt
     t2 = ux * ux + uy * uy + uz * uz
     theta = math.sqrt(t2)
     if theta < 1e-3:
@@ -111,4 +112,5 @@ def exp_se3(twist: NDArray[np.float64], dt_s: float) -> NDArray[np.float64]:
     ty = sinc * vy + mcosc * (uz * vx - ux * vz) + msinc * uy * u_dot_v
     tz = sinc * vz + mcosc * (ux * vy - uy * vx) + msinc * uz * u_dot_v
     r0, r1, r2 = _rotation_rows(ux, uy, uz)
-    return np.array(((*r0, tx), (*r1, ty), (*r2, tz), (0.0, 0.0, 0.0, 1.0)))
+    # one flat tuple: numpy converts it faster than nested rows
+    return np.array((*r0, tx, *r1, ty, *r2, tz, 0.0, 0.0, 0.0, 1.0)).reshape(4, 4)

@@ -9,6 +9,7 @@ for the Python API) or handed to a :class:`RowSink` (e.g. trajectory.csv on disk
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Protocol
@@ -129,7 +130,8 @@ class TrajectoryRecorder:
         self._has_joints = joints is not None
         self._n_joints = 0 if joints is None else len(joints.names)
         # Column indices resolved once, by name: the per-iteration writes use integers only.
-        self._c_scalars = np.array([index[name] for name in _SCALARS])
+        # the scalars are the first columns, in the order of _SCALARS: one slice, no fancy indexing
+        self._n_scalars = len(_SCALARS)
         self._c_twist, self._c_main, self._c_sec = index["vx"], index["main_vx"], index["sec_vx"]
         self._c_e, self._c_s = index["e0"], index["s0"]
         self._c_q = index.get("q_1", 0)
@@ -170,7 +172,7 @@ class TrajectoryRecorder:
         # saturation_scale: 1 when converged (nothing applied, nothing saturated), the plant's factor when
         # applied, 0 on a stop (nothing applied)
         scale = it.applied.scale if it.applied is not None else (0.0 if it.twists is None else 1.0)
-        row[self._c_scalars] = (  # in the order of _SCALARS
+        row[: self._n_scalars] = (  # in the order of _SCALARS
             it.k,
             it.time_s,
             step.error_norm,
@@ -223,5 +225,5 @@ def _secondary_ratio(qdot_secondary: NDArray[np.float64], g: NDArray[np.float64]
     """‖P g‖ / ‖g‖: how much of the secondary motion survives the projector (0 without g)."""
     if g is None:
         return 0.0
-    g_norm = float(np.linalg.norm(g))
-    return float(np.linalg.norm(qdot_secondary)) / g_norm if g_norm > 0.0 else 0.0
+    g_norm = math.sqrt(g @ g)  # = np.linalg.norm(g) to the bit, without its generic dispatch
+    return math.sqrt(qdot_secondary @ qdot_secondary) / g_norm if g_norm > 0.0 else 0.0

@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from functools import cached_property
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -28,9 +28,9 @@ from vsredund.control.secondary import Proximity, SecondaryTask, TaskContext, co
 from vsredund.control.switching import switch_weight
 
 
-@dataclass(frozen=True)
-class ControlStep:
-    """Everything one control evaluation produced (joint space; for the free camera, the twist)."""
+class ControlStep(NamedTuple):
+    """Everything one control evaluation produced (joint space; for the free camera, the twist). Made every
+    iteration: a NamedTuple, immutable and several times cheaper to build than a frozen dataclass."""
 
     qdot: NDArray[np.float64]  # total command q̇_main + P g
     qdot_main: NDArray[np.float64]
@@ -44,9 +44,10 @@ class ControlStep:
     gain: float  # λ of this iteration after the schedule
     degenerate: bool  # e = 0 or e ∈ Ker(Jᵀ): the norm law / operator fell back to the classical one
 
-    @cached_property
+    @property
     def projector(self) -> NDArray[np.float64]:
-        """The n×n projector P of this iteration (eq 2, 9 or 24): formed only when read, the loop needs P·g."""
+        """The n×n projector P of this iteration (eq 2, 9 or 24), formed at each read (the loop only needs
+        P·g, so nothing forms it unless a recorder or a test asks)."""
         return self.projection.matrix()
 
 
@@ -115,18 +116,19 @@ class RedundancyController:
             ctx = TaskContext(q=q_vec, J_cam=J_cam, qdot_main=qdot_main, projection=terms, proximity=proximity)
             g = combined_velocity(self.tasks, ctx)
         qdot_secondary = np.zeros(n) if g is None else terms.apply(g)
+        # positional, in the field order of ControlStep (the loop builds one per iteration)
         return ControlStep(
-            qdot=qdot_main + qdot_secondary,
-            qdot_main=qdot_main,
-            qdot_secondary=qdot_secondary,
-            g=g,
-            projection=terms,
-            error_norm=error_norm,
-            switch_weight=weight,
-            law_weight=law_weight,
-            projector_weight=projector_weight,
-            gain=gain,
-            degenerate=degenerate,
+            qdot_main + qdot_secondary,
+            qdot_main,
+            qdot_secondary,
+            g,
+            terms,
+            error_norm,
+            weight,
+            law_weight,
+            projector_weight,
+            gain,
+            degenerate,
         )
 
 

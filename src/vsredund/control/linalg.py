@@ -49,6 +49,8 @@ def pinv_factors(
     U, sigma, Vt = np.linalg.svd(J, full_matrices=False)
     values = sigma.tolist()
     cut = rcond * values[0] if values else 0.0
+    if values and values[-1] > cut:  # full rank, the loop's usual case: nothing to cut
+        return U, 1.0 / sigma, Vt
     rank = sum(1 for v in values if v > cut)  # σ is sorted decreasingly: the kept ones are a prefix
     return U[:, :rank], 1.0 / sigma[:rank], Vt[:rank]
 

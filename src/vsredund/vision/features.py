@@ -51,15 +51,15 @@ def interaction_matrix(s: NDArray[np.float64], Z: NDArray[np.float64]) -> NDArra
     For one point (x, y) at depth Z (Chaumette & Hutchinson 2006, eq 11):
         [ −1/Z   0    x/Z   xy      −(1+x²)   y ]
         [  0   −1/Z   y/Z   1+y²    −xy      −x ]
-    Built row by row on Python floats: for the four points of the target this is several times faster
-    than twelve strided numpy assignments, and it reads as the formula.
+    Built row by row on Python floats into one flat list: for the four points of the target this is several
+    times faster than twelve strided numpy assignments (or a list of row tuples), and it reads as the formula.
     """
-    rows = []
+    entries: list[float] = []
     for x, y, depth in zip(s[0::2].tolist(), s[1::2].tolist(), Z.tolist(), strict=True):
         inv_Z = 1.0 / depth
-        rows.append((-inv_Z, 0.0, x * inv_Z, x * y, -(1.0 + x * x), y))
-        rows.append((0.0, -inv_Z, y * inv_Z, 1.0 + y * y, -x * y, -x))
-    return np.array(rows).reshape(-1, 6)
+        entries += (-inv_Z, 0.0, x * inv_Z, x * y, -(1.0 + x * x), y)
+        entries += (0.0, -inv_Z, y * inv_Z, 1.0 + y * y, -x * y, -x)
+    return np.array(entries).reshape(-1, 6)
 
 
 def feature_jacobian(
