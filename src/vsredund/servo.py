@@ -285,5 +285,7 @@ def _twists(
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """Total, main and secondary camera twists of the iteration; the parts carry the saturation factor."""
     if J_cam is None:
+        if scale == 1.0:  # unsaturated, the usual case: 1.0 · x is x, no need for new arrays
+            return twist_total, step.qdot_main, step.qdot_secondary
         return twist_total, scale * step.qdot_main, scale * step.qdot_secondary
     return twist_total, scale * (J_cam @ step.qdot_main), scale * (J_cam @ step.qdot_secondary)

@@ -90,7 +90,7 @@ class RedundancyController:
         law_weight = weight if self._law_weight is None else self._law_weight
         projector_weight = weight if self._projector_weight is None else self._projector_weight
 
-        Jt_e, denominator, degenerate = norm_denominator(e, J)
+        Jt_e, denominator, degenerate = norm_denominator(e, J, error_norm)
         if degenerate:
             # Section II: eq 6, 9, 10 are singular at e = 0 and on Ker(Jᵀ); use the classical ones.
             law_weight = projector_weight = 0.0

@@ -32,16 +32,19 @@ def norm_jacobian(e: NDArray[np.float64], J: NDArray[np.float64]) -> NDArray[np.
     return (e @ J)[np.newaxis, :] / np.linalg.norm(e)
 
 
-def norm_denominator(e: NDArray[np.float64], J: NDArray[np.float64]) -> tuple[NDArray[np.float64], float, bool]:
+def norm_denominator(
+    e: NDArray[np.float64], J: NDArray[np.float64], e_norm: float | None = None
+) -> tuple[NDArray[np.float64], float, bool]:
     """Jᵀe, the denominator eᵀJJᵀe = ‖Jᵀe‖² of eq 6, 9, 10, and whether it is degenerate.
 
     Degenerate means e = 0 or e ∈ Ker(Jᵀ) to within :data:`KERNEL_RTOL` (section II: the singular
     configuration of the norm task, a local minimum of the classical law). Callers fall back to the
-    classical operator / law there and record the event.
+    classical operator / law there and record the event. ``e_norm``: ‖e‖ where the caller has it already.
     """
     Jt_e = J.T @ e
     denominator = float(Jt_e @ Jt_e)
-    e_norm = math.sqrt(e @ e)
+    if e_norm is None:
+        e_norm = math.sqrt(e @ e)
     J_norm = math.sqrt(np.vdot(J, J))  # Frobenius norm, as np.linalg.norm(J) computes it
     degenerate = e_norm == 0.0 or denominator <= (KERNEL_RTOL * J_norm * e_norm) ** 2
     return Jt_e, denominator, degenerate
@@ -114,17 +117,33 @@ class ProjectorTerms(NamedTuple):
     Jt_e: NDArray[np.float64]  # Jᵀe (used when weight > 0)
     denominator: float  # eᵀJJᵀe = ‖Jᵀe‖²
 
+    @property
+    def full_rank(self) -> bool:
+        """rank J = n: V_r is square and orthogonal, so J⁺J = I and P_e = 0 exactly (eq 2): no motion is left
+        for g (the free camera's 8×6 point task away from singularities)."""
+        return self.Vt_range.shape[0] == self.Jt_e.shape[0]
+
     def apply(self, g: NDArray[np.float64]) -> NDArray[np.float64]:
         """P·g = λ̄ P_‖e‖ g + (1 − λ̄) P_e g   (eq 24) with P_e g = g − J⁺J g (eq 2) and
         P_‖e‖ g = g − Jᵀe (eᵀJ g) / (eᵀJJᵀe) (eq 9)."""
         w = self.weight
-        Pe_g = g - self.Vt_range.T @ (self.Vt_range @ g) if w < 1.0 else g
+        if w == 1.0:
+            Pe_g = g
+        elif self.full_rank:
+            Pe_g = np.zeros_like(g)
+        else:
+            Pe_g = g - self.Vt_range.T @ (self.Vt_range @ g)
         Pn_g = g - (float(self.Jt_e @ g) / self.denominator) * self.Jt_e if w > 0.0 else g
         return switched_projector(w, Pn_g, Pe_g)
 
     def matrix(self) -> NDArray[np.float64]:
         """P formed: eq 24 of P_‖e‖ (eq 9) and P_e = I − V_rᵀV_r (eq 2)."""
         n = self.Jt_e.shape[0]
-        P_classic = np.eye(n) - self.Vt_range.T @ self.Vt_range if self.weight < 1.0 else np.eye(n)
+        if self.weight == 1.0:
+            P_classic = np.eye(n)  # not used by eq 24 at λ̄ = 1
+        elif self.full_rank:
+            P_classic = np.zeros((n, n))
+        else:
+            P_classic = np.eye(n) - self.Vt_range.T @ self.Vt_range
         P_norm = norm_projector_from(self.Jt_e, self.denominator) if self.weight > 0.0 else P_classic
         return switched_projector(self.weight, P_norm, P_classic)

@@ -12,8 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from functools import cached_property
-from typing import Protocol
+from typing import NamedTuple, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -37,9 +36,9 @@ class Proximity:
     labels: tuple[str, ...] = ()  # "link / obstacle #k" per pair, for messages
 
 
-@dataclass(frozen=True)
-class TaskContext:
-    """What one iteration offers a secondary task. Arrays are read-only views, never mutated."""
+class TaskContext(NamedTuple):
+    """What one iteration offers a secondary task. Arrays are read-only views, never mutated. Made every
+    iteration that has a secondary task: a NamedTuple, immutable and cheaper to build than a dataclass."""
 
     q: NDArray[np.float64]  # joint positions (rad); the pose vector is unused for the free camera
     J_cam: NDArray[np.float64] | None  # 6×n joint velocity -> camera twist (camera frame); None: free camera
@@ -47,10 +46,10 @@ class TaskContext:
     projection: Projection  # the projector that will filter g, as a map g ↦ P·g
     proximity: Proximity | None = None  # robot–obstacle distances, where the plant has obstacles
 
-    @cached_property
+    @property
     def projector(self) -> NDArray[np.float64]:
-        """P (n×n), formed on first read only: most tasks never need the matrix (the controller applies P·g
-        from its factors)."""
+        """P (n×n), formed at each read (a task reads it once): most tasks never need the matrix (the
+        controller applies P·g from its factors)."""
         return self.projection.matrix()
 
 

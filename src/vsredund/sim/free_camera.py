@@ -32,6 +32,7 @@ class FreeCamera:
         self.corners_target = corners_target
         self.max_linear_speed = max_linear_speed
         self.max_angular_speed_rad = max_angular_speed_rad
+        self._saturates = max_linear_speed is not None or max_angular_speed_rad is not None
 
     def info(self) -> PlantInfo:
         return PlantInfo(n_dof=self.n_dof, corners_target_m=self.corners_target, T_world_target=np.eye(4))
@@ -45,11 +46,12 @@ class FreeCamera:
         return Measurement(s=s, Z=Z, T_cam_target=self.T_cam_target)
 
     def apply(self, qdot: NDArray[np.float64], dt_s: float) -> Applied:
-        scale = saturation_scale(qdot, self.max_linear_speed, self.max_angular_speed_rad)
+        # no bound configured (the paper's cases): nothing to saturate, no helper call
+        scale = saturation_scale(qdot, self.max_linear_speed, self.max_angular_speed_rad) if self._saturates else 1.0
         twist = qdot * scale if scale < 1.0 else qdot
         # exp(v dt)⁻¹ = exp(−v dt): one closed-form exponential instead of an exponential and an inverse
         self.T_cam_target = exp_se3(twist, -dt_s) @ self.T_cam_target
-        return Applied(twist_cam=twist, qdot=twist, scale=scale)
+        return Applied(twist, twist, scale)  # twist_cam, qdot (the same for the free camera), scale
 
     def halt(self) -> None:
         """Nothing to brake: the ideal camera moves only when a twist is applied."""

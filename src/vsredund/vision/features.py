@@ -6,6 +6,7 @@ Pure numpy. Features are s = (x0, y0, x1, y1, …) with x = X/Z, y = Y/Z in the 
 
 from __future__ import annotations
 
+import math
 from enum import StrEnum
 
 import numpy as np
@@ -34,15 +35,30 @@ def project_points(
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Normalised coordinates s (2N, interleaved x, y) and depths Z (N, m) of target points in the camera.
 
-    Raises ValueError when a point is at or behind the camera plane (Z ≤ MIN_DEPTH_M): the caller
-    stops the run with that reason rather than sending a command computed from a meaningless s.
+    Each point p_target maps to p_cam = R p_target + t (R, t of T_cam_target), then x = X/Z, y = Y/Z; on
+    Python floats, since for the target's four points that is a few times faster than the same expression
+    on 4×3 numpy arrays (each numpy call costs more than the arithmetic). Raises ValueError when a point is
+    at or behind the camera plane (Z ≤ MIN_DEPTH_M) or not finite: the caller stops the run with that reason
+    rather than sending a command computed from a meaningless s.
     """
-    P_cam = points_target @ T_cam_target[:3, :3].T + T_cam_target[:3, 3]
-    Z = P_cam[:, 2]
-    # `not min > bound` also catches a NaN depth; the finiteness test then covers x and y
-    if not Z.min() > MIN_DEPTH_M or not np.isfinite(P_cam).all():
+    (r00, r01, r02, tx), (r10, r11, r12, ty), (r20, r21, r22, tz) = T_cam_target[:3].tolist()
+    s: list[float] = []
+    depths: list[float] = []
+    in_front = True
+    for px, py, pz in points_target.tolist():
+        x_cam = r00 * px + r01 * py + r02 * pz + tx
+        y_cam = r10 * px + r11 * py + r12 * pz + ty
+        z_cam = r20 * px + r21 * py + r22 * pz + tz
+        depths.append(z_cam)
+        # `not z > bound` also catches a NaN depth
+        if not (z_cam > MIN_DEPTH_M and math.isfinite(x_cam) and math.isfinite(y_cam) and math.isfinite(z_cam)):
+            in_front = False  # no division by a zero depth; the error lists every depth
+            continue
+        s += (x_cam / z_cam, y_cam / z_cam)
+    Z = np.array(depths)
+    if not in_front:
         raise ValueError(f"target point behind or on the camera plane (depths {Z} m)")
-    return (P_cam[:, :2] / Z[:, np.newaxis]).reshape(-1), Z
+    return np.array(s), Z
 
 
 def interaction_matrix(s: NDArray[np.float64], Z: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -55,7 +71,8 @@ def interaction_matrix(s: NDArray[np.float64], Z: NDArray[np.float64]) -> NDArra
     times faster than twelve strided numpy assignments (or a list of row tuples), and it reads as the formula.
     """
     entries: list[float] = []
-    for x, y, depth in zip(s[0::2].tolist(), s[1::2].tolist(), Z.tolist(), strict=True):
+    xy = s.tolist()
+    for x, y, depth in zip(xy[0::2], xy[1::2], Z.tolist(), strict=True):
         inv_Z = 1.0 / depth
         entries += (-inv_Z, 0.0, x * inv_Z, x * y, -(1.0 + x * x), y)
         entries += (0.0, -inv_Z, y * inv_Z, 1.0 + y * y, -x * y, -x)
