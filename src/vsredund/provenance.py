@@ -8,6 +8,7 @@ libraries: a free-camera run must not import mujoco, pinocchio or OpenCV just to
 
 from __future__ import annotations
 
+import functools
 import hashlib
 from importlib import metadata
 from pathlib import Path
@@ -27,6 +28,7 @@ LIBRARIES = (
 )
 
 
+@functools.cache  # parsing a distribution's METADATA costs ~1 ms; the installed versions do not change mid-process
 def _version(distributions: tuple[str, ...]) -> str | None:
     for dist in distributions:
         try:
@@ -36,16 +38,24 @@ def _version(distributions: tuple[str, ...]) -> str | None:
     return None  # not installed
 
 
+@functools.lru_cache(maxsize=64)
+def _source(path: Path, mtime_ns: int, size: int) -> tuple[str, Scenario]:
+    """sha256 of a scenario file's bytes and the scenario it holds, read once per version of the file (the
+    modification time and size are in the key): a sweep's runs share one base file."""
+    return hashlib.sha256(path.read_bytes()).hexdigest(), load_scenario(path)
+
+
 def provenance(scenario: Scenario) -> dict[str, Any]:
     """{"source": {...}, "config": {...}, "versions": {...}} for `scenario` as it was run."""
     path: Path | None = scenario.path
     if path is None:
         source: dict[str, Any] = {"path": None, "built_in_code": True}
     else:
-        data = Path(path).read_bytes()
-        source = {"path": str(Path(path).resolve()), "sha256": hashlib.sha256(data).hexdigest()}
+        resolved = Path(path).resolve()
+        stat = resolved.stat()
+        sha256, as_in_file = _source(resolved, stat.st_mtime_ns, stat.st_size)
         # a scenario varied in code (Scenario.with_) keeps its file's path, but the file no longer says it all
-        source["modified_in_code"] = load_scenario(path) != scenario
+        source = {"path": str(resolved), "sha256": sha256, "modified_in_code": as_in_file != scenario}
     return {
         "source": source,
         "config": scenario.to_mapping(),

@@ -206,3 +206,22 @@ def test_figure_exits_1_when_a_run_does_not_converge_like_compare(tmp_path):
     assert (tmp_path / "f.png").is_file()
     assert main(["compare", "paper-case1a"]) == 1
     assert run("paper-case1a").status is Status.NOT_CONVERGED
+
+
+def test_provenance_follows_an_edited_file(tmp_path):
+    """The file's hash and contents are read once per version of the file (a sweep's runs share one base),
+    so editing the file between two runs in one process must show in the second run's provenance.
+    Kills: a cache keyed on the path alone."""
+    from vsredund.provenance import provenance
+
+    path = _scenario_copy(tmp_path, "paper-case2b", "edited", ("gain = 0.5 ", "gain = 0.6 "))
+    original = path.read_bytes()
+    first = provenance(load(path))
+    path.write_bytes(original.replace(b"gain = 0.6 ", b"gain = 0.55"))  # same size: the mtime must tell
+    os.utime(path, ns=(path.stat().st_atime_ns, path.stat().st_mtime_ns + 1_000_000))
+    second = provenance(load(path))
+    assert first["source"]["sha256"] == hashlib.sha256(original).hexdigest()
+    assert second["source"]["sha256"] == hashlib.sha256(path.read_bytes()).hexdigest()
+    assert second["source"]["sha256"] != first["source"]["sha256"]
+    assert second["source"]["modified_in_code"] is False  # compared with the edited file, not the first one
+    assert second["config"]["controller"]["gain"] == 0.55
