@@ -32,15 +32,23 @@ if TYPE_CHECKING:
     from vsredund.vision.rendered import RenderedFeatures
 
 
-def best_of(fn: Callable[[], object], number: int, rounds: int = 5) -> float:
-    """Seconds per call, best of `rounds` rounds of `number` calls."""
+def best_of(
+    fn: Callable[[], object], number: int, rounds: int = 5, clock: Callable[[], float] = time.perf_counter
+) -> float:
+    """Seconds per call, best of `rounds` rounds of `number` calls, on `clock` (wall time by default)."""
     best = np.inf
     for _ in range(rounds):
-        t0 = time.perf_counter()
+        t0 = clock()
         for _ in range(number):
             fn()
-        best = min(best, (time.perf_counter() - t0) / number)
+        best = min(best, (clock() - t0) / number)
     return float(best)
+
+
+# The engines are compared on the CPU time of this process (one core: BLAS and numba hold one thread), best of
+# single runs: on a shared machine a 20 ms run is always preempted, so its wall time measures the neighbours;
+# the ViSP driver reports its CPU time (std::clock) the same way.
+cpu_time = time.process_time
 
 
 VISP_DRIVER = Path(__file__).parent / "bench_visp" / "driver.cpp"
@@ -54,17 +62,51 @@ def bench_engines(name: str = "paper-case2b") -> dict[str, float]:
 
     scenario = load_scenario(resolve_scenario(name))
     iterations = len(build_loop(scenario).run())
-    numpy_run = best_of(partial(_build_and_run, scenario), 5, rounds=5)
+    numpy_run = best_of(partial(_build_and_run, scenario), 1, rounds=40, clock=cpu_time)
     out = {f"numpy reference: {name} run ({iterations} it.)": numpy_run}
     if NUMBA_AVAILABLE:
         run = free_camera_run(scenario)
         t0 = time.perf_counter()
         run_free_camera_compiled(run)  # loads the cached machine code (or compiles it once)
         out["compiled kernel: first call in this process (cache load or compile)"] = time.perf_counter() - t0
-        out[f"compiled kernel: {name} run"] = best_of(partial(run_free_camera_compiled, run), 50)
+        compiled = partial(run_free_camera_compiled, run)
+        out[f"compiled kernel: {name} run"] = best_of(compiled, 5, rounds=40, clock=cpu_time)
     visp = _visp_run(name)
     if visp is not None:
         out[f"ViSP C++ (vpServo + vpSimulatorCamera): {name} run ({visp[0]} it.)"] = visp[1]
+    return out
+
+
+SWEEP_SPEC = """# free-camera starts in a ball around paper case 2b (python -m vsredund.bench)
+base = "paper-case2b"
+seed = 12
+runs = {runs}
+[random]
+"camera.start" = {{ around = "base", translation_m = 0.05, rotation_deg = 10 }}
+"""
+
+
+def bench_sweep(sizes: tuple[int, ...] = (200, 1000), engine: str = "compiled") -> dict[str, float]:
+    """`vsredund sweep SPEC --workers 1 --engine compiled` on free-camera specs of `sizes` runs, each in a fresh
+    process as a user runs it: wall seconds end to end (start-up, planning, the worker process, Parquet), and
+    the marginal seconds per run between the smallest and the largest spec (what a run costs once the
+    fixed start-up is paid)."""
+    out: dict[str, float] = {}
+    walls = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for runs in sizes:
+            spec = Path(tmp) / f"spec{runs}.toml"
+            spec.write_text(SWEEP_SPEC.format(runs=runs), encoding="utf-8")
+            command = [sys.executable, "-m", "vsredund.cli", "sweep", str(spec), "--out", str(Path(tmp) / f"out{runs}")]
+            command += ["--workers", "1", "--engine", engine, "--no-progress"]
+            t0 = time.perf_counter()
+            subprocess.run(command, check=True, capture_output=True)
+            walls.append(time.perf_counter() - t0)
+            out[f"sweep ({engine}, --workers 1): {runs} free-camera runs, wall end to end"] = walls[-1]
+    if len(sizes) > 1:
+        out[f"sweep ({engine}, --workers 1): marginal wall per run ({sizes[0]} -> {sizes[-1]} runs)"] = (
+            walls[-1] - walls[0]
+        ) / (sizes[-1] - sizes[0])
     return out
 
 
@@ -127,6 +169,14 @@ def print_engine_ratios(results: dict[str, float]) -> None:
         print(f"numpy / ViSP per iteration: {numpy_[1] / iterations / visp_it:.2f}")
         print(f"compiled / ViSP per iteration: {compiled[1] / iterations / visp_it:.3f}")
         print(f"compiled runs/s / ViSP runs/s: {visp[1] / compiled[1]:.2f}")
+    sweeps = {k: v for k, v in results.items() if k.startswith("sweep")}
+    for label, seconds in sweeps.items():
+        if "marginal" in label:
+            rate = 1.0 / seconds
+        else:
+            rate = int(label.split(": ")[1].split()[0]) / seconds
+        versus = f"  = {rate * visp[1]:.2f} x ViSP's serial runs/s" if visp else ""
+        print(f"{label}: {rate:7.1f} runs/s{versus}")
 
 
 def bench_control_law() -> dict[str, float]:
@@ -275,19 +325,27 @@ def main(argv: list[str] | None = None) -> int:
         "--engines-only", action="store_true", help="only the numpy / compiled / ViSP comparison (fast)"
     )
     args = parser.parse_args(argv)
+    print(f"load average at start (1, 5, 15 min): {_load()} on {os.cpu_count()} cores")
     engines = bench_engines()
     from vsredund.kernel import NUMBA_AVAILABLE
 
     if NUMBA_AVAILABLE:
         engines.update(cached_process_times())
+    engines.update(bench_sweep(engine="compiled" if NUMBA_AVAILABLE else "numpy"))
+    print("engines: CPU time of one core, best of single runs; sweeps: wall time")
     _print(engines)
     print_engine_ratios(engines)
+    print(f"load average at end: {_load()}")
     if not args.engines_only:
         print()
         _print({**bench_control_law(), **bench_free_camera(), **bench_arm_kinematic(), **bench_rendered()})
         for label, megabytes in bench_streamed_memory().items():
             print(f"{label}  {megabytes:8.2f}")
     return 0
+
+
+def _load() -> str:
+    return " ".join(f"{x:.2f}" for x in os.getloadavg())
 
 
 def _print(results: dict[str, float]) -> None:

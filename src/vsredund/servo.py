@@ -131,8 +131,8 @@ class ServoLoop:
         time_s = k * self.dt_s
 
         twist = step.qdot if m.J_cam is None else m.J_cam @ step.qdot
-        v, w = twist[:3], twist[3:]
-        v2, w2 = float(v @ v), float(w @ w)
+        vx, vy, vz, wx, wy, wz = twist.tolist()  # six floats: cheaper as Python numbers than as numpy slices
+        v2, w2 = vx * vx + vy * vy + vz * vz, wx * wx + wy * wy + wz * wz
         # finite ‖v‖², ‖ω‖² imply a finite q̇ (a non-finite q̇_i makes the twist non-finite through J_cam, inf·0
         # being NaN): the component-wise test runs only when a square is not finite (NaN, inf or overflow)
         if not (math.isfinite(v2) and math.isfinite(w2)) and not np.isfinite(step.qdot).all():

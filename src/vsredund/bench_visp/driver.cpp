@@ -1,10 +1,12 @@
 // paper-case2b through ViSP's C++ for `python -m vsredund.bench`: vpServo (EYEINHAND_CAMERA, 4 vpFeaturePoint,
 // current interaction matrix, λ = 0.5), the large projection operator through secondaryTask(g, true) with
 // g = 10 cm/s along x, and vpSimulatorCamera at dt = 0.04 s; stop once ‖e‖ < 1e-4 or after 1500 iterations.
-// Prints: iterations, best seconds per run over `runs` runs, final ‖e‖.  Usage: driver [runs]
-#include <chrono>
+// Prints: iterations, best CPU seconds per run over `runs` runs (std::clock: this process's CPU time, as the
+// Python side measures with time.process_time, so that a loaded machine's preemptions count for neither),
+// final ‖e‖.  Usage: driver [runs]
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 
 #include <visp3/core/vpHomogeneousMatrix.h>
 #include <visp3/core/vpPoint.h>
@@ -58,10 +60,10 @@ int main(int argc, char **argv) {
   double best = 1e30, final_error = 0.0;
   int iterations = 0;
   for (int r = 0; r < runs; r++) {
-    auto t0 = std::chrono::steady_clock::now();
+    const std::clock_t t0 = std::clock();
     iterations = run_once(&final_error);
-    std::chrono::duration<double> dt = std::chrono::steady_clock::now() - t0;
-    if (dt.count() < best) best = dt.count();
+    const double dt = static_cast<double>(std::clock() - t0) / CLOCKS_PER_SEC;
+    if (dt < best) best = dt;
   }
   std::printf("%d %.9g %.6g\n", iterations, best, final_error);
   return 0;

@@ -43,7 +43,7 @@ class FreeCamera:
         except ValueError as exc:
             raise ServoStop(f"target lost ({exc})") from None
         # apply() replaces self.T_cam_target (never mutates it), so the measurement may keep a reference
-        return Measurement(s=s, Z=Z, T_cam_target=self.T_cam_target)
+        return Measurement(s, Z, self.T_cam_target)  # s, Z, T_cam_target; no joints, no image
 
     def apply(self, qdot: NDArray[np.float64], dt_s: float) -> Applied:
         # no bound configured (the paper's cases): nothing to saturate, no helper call
