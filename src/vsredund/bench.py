@@ -91,22 +91,31 @@ def bench_sweep(sizes: tuple[int, ...] = (200, 1000), engine: str = "compiled") 
     process as a user runs it: wall seconds end to end (start-up, planning, the worker process, Parquet), and
     the marginal seconds per run between the smallest and the largest spec (what a run costs once the
     fixed start-up is paid)."""
+    import resource
+
+    def children_cpu_s() -> float:  # CPU of the finished sweep processes and their (reaped) worker processes
+        usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+        return usage.ru_utime + usage.ru_stime
+
     out: dict[str, float] = {}
-    walls = []
+    walls, cpus = [], []
     with tempfile.TemporaryDirectory() as tmp:
         for runs in sizes:
             spec = Path(tmp) / f"spec{runs}.toml"
             spec.write_text(SWEEP_SPEC.format(runs=runs), encoding="utf-8")
             command = [sys.executable, "-m", "vsredund.cli", "sweep", str(spec), "--out", str(Path(tmp) / f"out{runs}")]
             command += ["--workers", "1", "--engine", engine, "--no-progress"]
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), children_cpu_s()
             subprocess.run(command, check=True, capture_output=True)
             walls.append(time.perf_counter() - t0)
+            cpus.append(children_cpu_s() - c0)
             out[f"sweep ({engine}, --workers 1): {runs} free-camera runs, wall end to end"] = walls[-1]
+            out[f"sweep ({engine}, --workers 1): {runs} free-camera runs, CPU end to end"] = cpus[-1]
     if len(sizes) > 1:
-        out[f"sweep ({engine}, --workers 1): marginal wall per run ({sizes[0]} -> {sizes[-1]} runs)"] = (
-            walls[-1] - walls[0]
-        ) / (sizes[-1] - sizes[0])
+        span = sizes[-1] - sizes[0]
+        label = f"sweep ({engine}, --workers 1): marginal"
+        out[f"{label} wall per run ({sizes[0]} -> {sizes[-1]} runs)"] = (walls[-1] - walls[0]) / span
+        out[f"{label} CPU per run ({sizes[0]} -> {sizes[-1]} runs)"] = (cpus[-1] - cpus[0]) / span
     return out
 
 
