@@ -182,8 +182,7 @@ class _ArmLike:
 
     def measure(self) -> Measurement:
         m = self._plant.measure()
-        return replace(
-            m,
+        return m._replace(  # Measurement is a NamedTuple
             q=np.zeros(6),
             T_world_cam=inverse(m.T_cam_target),
             image=self._image,
