@@ -41,7 +41,8 @@ class RowSummary:
         self.max_v = self.max_w = 0.0
         self.min_margin = np.inf
         self._ratios: list[NDArray[np.float64]] = []
-        self._fractions: list[NDArray[np.float64]] = []  # only the rows where g ≠ 0
+        # Σ (P g)·g and Σ ‖g‖² over the rows: the realised fraction of g over the run, weighted by ‖g‖²
+        self._realised_g2 = self._total_g2 = 0.0
 
     def update(self, rows: NDArray[np.float64]) -> None:
         if not rows.shape[0]:
@@ -54,7 +55,9 @@ class RowSummary:
         self.min_error = min(self.min_error, float(error_norm.min()))
         self.active += int(np.count_nonzero(rows[:, self._c_weight] > SECONDARY_ACTIVE_WEIGHT))
         self._ratios.append(rows[:, self._c_ratio].copy())
-        self._fractions.append(rows[rows[:, self._c_g_norm] > 0.0, self._c_fraction])
+        g2 = rows[:, self._c_g_norm] ** 2
+        self._realised_g2 += float(np.dot(rows[:, self._c_fraction], g2))  # fraction·‖g‖² = (P g)·g
+        self._total_g2 += float(g2.sum())
         v = rows[:, self._c_v : self._c_v + 6]
         self.max_v = max(self.max_v, float(np.linalg.norm(v[:, :3], axis=1).max()))
         self.max_w = max(self.max_w, float(np.linalg.norm(v[:, 3:], axis=1).max()))
@@ -73,9 +76,11 @@ class RowSummary:
         return float(np.concatenate(self._ratios).mean()) if self.rows else 0.0
 
     def mean_fraction(self) -> float:
-        """Mean of (P g)·g / ‖g‖² over the rows where g ≠ 0 (0 when g is zero all along)."""
-        fractions = np.concatenate(self._fractions) if self._fractions else np.zeros(0)
-        return float(fractions.mean()) if fractions.size else 0.0
+        """Σ_k (P g_k)·g_k / Σ_k ‖g_k‖²: the share of the run's secondary motion g that P let through, each
+        iteration weighted by ‖g_k‖² (0 when g is zero all along). Weighting by ‖g‖² keeps iterations where g
+        is tiny (a task barely active, a gain scaled down to round-off) from counting like the others: their
+        ratio of two near-zero numbers is noise."""
+        return self._realised_g2 / self._total_g2 if self._total_g2 > 0.0 else 0.0
 
 
 def compute_metrics(traj: Trajectory) -> dict[str, Any]:
@@ -95,8 +100,9 @@ def compute_metrics(traj: Trajectory) -> dict[str, Any]:
         # iteration for P_||e||; none for P_e) and a secondary task exists to benefit from it.
         "secondary_active_iterations": summary.active if traj.has_secondary else 0,
         "secondary_share": summary.mean_ratio() if traj.has_secondary and rows else 0.0,
-        # The realised fraction of g, (P g)·g / ‖g‖², averaged where g ≠ 0: unlike secondary_share it is not
-        # diluted by iterations without a secondary motion (a joint-limit task outside its band).
+        # The realised fraction of g over the run, Σ (P g)·g / Σ ‖g‖²: unlike secondary_share it is not diluted
+        # by iterations without a secondary motion (a joint-limit task outside its band), and it weighs each
+        # iteration by how much g there was.
         "realised_secondary_fraction": summary.mean_fraction() if traj.has_secondary else 0.0,
         "max_speed": summary.max_v,
         "max_angular_speed": summary.max_w,

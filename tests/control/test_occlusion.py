@@ -57,14 +57,18 @@ def test_margin_rows_match_finite_differences_of_a_camera_motion(seed):
     points, center, radius = scene(rng)
     twist = rng.normal(size=6) * np.array([0.1, 0.1, 0.1, 0.3, 0.3, 0.3])
     s, Z = features(points)
-    margin, rows, drift = occlusion_margins(s, Z, center, radius, F_PX)
+    _, rows, drift = occlusion_margins(s, Z, center, radius, F_PX)
     assert np.all(drift == 0.0)  # a static occluder
     h = 1e-6
-    T_moved_old = inverse(exp_se3(twist, h))  # world (= the old camera frame) seen from the moved camera
-    moved = points @ T_moved_old[:3, :3].T + T_moved_old[:3, 3]
-    center_moved = T_moved_old[:3, :3] @ center + T_moved_old[:3, 3]
-    margin_moved, _, _ = occlusion_margins(*features(moved), center_moved, radius, F_PX)
-    np.testing.assert_allclose((margin_moved - margin) / h, rows @ twist, rtol=1e-4, atol=1e-3)
+
+    def margin_after(dt_s):
+        T_moved_old = inverse(exp_se3(twist, dt_s))  # world (= the old camera frame) seen from the moved camera
+        moved = points @ T_moved_old[:3, :3].T + T_moved_old[:3, 3]
+        center_moved = T_moved_old[:3, :3] @ center + T_moved_old[:3, 3]
+        return occlusion_margins(*features(moved), center_moved, radius, F_PX)[0]
+
+    # central differences: O(h²) truncation, so the margin's curvature near the rim cannot fake a mismatch
+    np.testing.assert_allclose((margin_after(h) - margin_after(-h)) / (2 * h), rows @ twist, rtol=1e-4, atol=1e-3)
 
 
 @settings(max_examples=40, deadline=None)
@@ -74,10 +78,11 @@ def test_drift_matches_finite_differences_of_the_occluder_motion(seed):
     points, center, radius = scene(rng)
     velocity = rng.normal(size=3) * 0.1
     s, Z = features(points)
-    margin, _, drift = occlusion_margins(s, Z, center, radius, F_PX, velocity)
+    _, _, drift = occlusion_margins(s, Z, center, radius, F_PX, velocity)
     h = 1e-6
-    margin_moved, _, _ = occlusion_margins(s, Z, center + h * velocity, radius, F_PX)
-    np.testing.assert_allclose((margin_moved - margin) / h, drift, rtol=1e-4, atol=1e-3)
+    ahead, _, _ = occlusion_margins(s, Z, center + h * velocity, radius, F_PX)
+    behind, _, _ = occlusion_margins(s, Z, center - h * velocity, radius, F_PX)
+    np.testing.assert_allclose((ahead - behind) / (2 * h), drift, rtol=1e-4, atol=1e-3)  # central differences
 
 
 def test_proximity_maps_the_rows_to_joints_through_J_cam():

@@ -1,4 +1,4 @@
-"""realised_secondary_fraction: (P g)·g / ‖g‖² logged per iteration, averaged where g ≠ 0, chunk by chunk."""
+"""realised_secondary_fraction: (P g)·g / ‖g‖² logged per iteration; over the run Σ (P g)·g / Σ ‖g‖², chunk by chunk."""
 
 from __future__ import annotations
 
@@ -31,16 +31,16 @@ def _rows(fractions: list[float], g_norms: list[float]) -> tuple[list[str], np.n
     return columns, rows
 
 
-def test_the_mean_skips_the_iterations_without_g_and_does_not_depend_on_the_chunks():
-    # fractions 0.5, (g = 0), 1.0, 0.25 where g ≠ 0: mean (0.5 + 1 + 0.25)/3 = 0.583…; over every row it would be
-    # 1.75/4 = 0.4375
+def test_the_run_fraction_weighs_each_iteration_by_g_squared_and_does_not_depend_on_the_chunks():
+    # fractions 0.5, (g = 0), 1.0, 0.25 with ‖g‖ = 2, 0, 0.1, 3: Σ f‖g‖² = 0.5·4 + 1·0.01 + 0.25·9 = 4.26 over
+    # Σ ‖g‖² = 13.01 (an unweighted mean over g ≠ 0 would be 0.583…, over every row 0.4375)
     columns, rows = _rows([0.5, 0.0, 1.0, 0.25], [2.0, 0.0, 0.1, 3.0])
     whole = RowSummary(columns, None, None)
     whole.update(rows)
     chunked = RowSummary(columns, None, None)
     for chunk in (rows[:1], rows[1:3], rows[3:]):
         chunked.update(chunk)
-    assert whole.mean_fraction() == pytest.approx(1.75 / 3, abs=1e-15)
+    assert whole.mean_fraction() == pytest.approx(4.26 / 13.01, abs=1e-15)
     assert chunked.mean_fraction() == whole.mean_fraction()
 
 
@@ -49,3 +49,11 @@ def test_a_run_where_g_is_zero_all_along_has_fraction_zero():
     summary = RowSummary(columns, None, None)
     summary.update(rows)
     assert summary.mean_fraction() == 0.0
+
+
+def test_iterations_where_g_is_round_off_do_not_count():
+    """A task whose g is scaled down to round-off (its ratio of two tiny numbers is noise) weighs nothing."""
+    columns, rows = _rows([0.5, 0.97], [1.0, 1e-14])
+    summary = RowSummary(columns, None, None)
+    summary.update(rows)
+    assert summary.mean_fraction() == pytest.approx(0.5, abs=1e-12)
