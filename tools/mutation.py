@@ -24,7 +24,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 # mutmut's status names; a timeout means the mutant made the tests hang, i.e. they noticed it.
 DETECTED = {"killed", "timeout", "caught by type check", "segfault"}
-RESULT_LINE = re.compile(r"^\s+(?P<name>vsredund\.control\.(?P<module>\w+)\.\S+): (?P<status>.+)$")
+# "vsredund.check.compare.x_equal__mutmut_3", "vsredund.servo.xǁServoLoopǁstep__mutmut_12": the module is the
+# dotted path before the mangled function name (x_ for a function, xǁ for a method)
+RESULT_LINE = re.compile(r"^\s+(?P<name>vsredund\.(?P<module>\w+(?:\.\w+)*?)\.x[_ǁ]\S+): (?P<status>.+)$")
 
 
 def mutmut(*args: str) -> subprocess.CompletedProcess[str]:
@@ -56,7 +58,8 @@ def summary() -> int:
         checked = total - c["not checked"]
         detected = sum(c[s] for s in DETECTED)
         score = f"{100.0 * detected / checked:.1f} %" if checked else "–"
-        print(f"| {module}.py | {total} | {checked} | {detected} | {c['survived']} | {c['no tests']} | {score} |")
+        path = module.replace(".", "/") + ".py"
+        print(f"| {path} | {total} | {checked} | {detected} | {c['survived']} | {c['no tests']} | {score} |")
     print("\nnot detected:")
     for name in undetected:
         print(f"  {name}")

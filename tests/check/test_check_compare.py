@@ -158,3 +158,17 @@ def test_object_metrics_are_checked_key_by_key():
 )
 def test_expected_text(spec, text):
     assert chk.expected_text(spec) == text
+
+
+@pytest.mark.parametrize(
+    ("golden", "measured", "detail"),
+    [
+        (3, 4, "was 3, now 4"),
+        (["a"], "a", 'was ["a"], now "a"'),  # only one side a list: no element count
+        (["a"], ["a", "b"], 'was ["a"], now ["a", "b"] (1 element(s) expected, 2 measured)'),
+        ([1, 2, 3], [1, 2, 4], "was [1, 2, 3], now [1, 2, 4] (element 2 was 3, now 4)"),
+    ],
+)
+def test_an_equals_regression_says_what_it_was_and_what_it_is(golden, measured, detail):
+    # Kills: the text replaced by None, either value left out, `and` → `or` between the two list tests.
+    assert chk.compare_metric("m", {"equals": golden}, measured).detail == detail

@@ -74,3 +74,21 @@ def test_every_bundled_scenario_has_a_valid_golden_file():
     assert not missing, f"no tests/golden/<name>.json for {missing}: run `vsredund check NAME --update` and review it"
     stray = {p.stem for p in chk.golden_dir().glob("*.json")} - set(scenario_paths())
     assert not stray, f"golden files without a bundled scenario: {sorted(stray)}"
+
+
+def test_format_golden_writes_one_spec_per_line_and_keeps_non_ascii_text():
+    # Written by hand from the documented layout. Kills: the "metrics" key also written as a top-level line,
+    # non-ASCII notes escaped (ensure_ascii), the comma after the last metric.
+    golden = {"scenario": "s", "note": "λ̄ ≥ 0.5", "metrics": {"a": {"value": 1, "abs": 2}, "b": {"equals": "≤"}}}
+    assert chk.format_golden(golden) == (
+        '{\n  "scenario": "s",\n  "note": "λ̄ ≥ 0.5",\n  "metrics": {\n'
+        '    "a": {"value": 1, "abs": 2},\n    "b": {"equals": "≤"}\n  }\n}\n'
+    )
+
+
+def test_write_golden_creates_missing_folders_and_rewrites_only_a_changed_file(tmp_path):
+    # Kills: mkdir without parents (a new golden folder two levels down).
+    path = tmp_path / "a" / "b" / "s.json"
+    golden = {"scenario": "s", "metrics": {"a": {"value": 1}}}
+    assert chk.write_golden(path, golden) and not chk.write_golden(path, golden)
+    assert chk.load_golden(path, "s") == golden
