@@ -37,6 +37,17 @@ KW = {"converged": True, "tolerance": 1e-4}
         ("max_angular_speed", 4e-15, chk.DETERMINISTIC, {"value": 4e-15, "abs": 1e-9}),  # round-off floor
         ("max_angular_speed", 1e-6, chk.RENDERED, {"value": 1e-6, "abs": 1e-6}),
         ("max_speed", float("inf"), chk.DETERMINISTIC, {"equals": float("inf")}),
+        # the cases below kill surviving mutants of default_spec (tests/MUTATION.md): the factors and floors
+        # of the rendered integer tolerances, the significant digits of the px and margin bounds, a zero
+        # margin, and the round-off floor at its boundary (1e-3 · 1e-6 = 1e-9 exactly: rel, not abs)
+        ("fallback_iterations", 50, chk.RENDERED, {"value": 50, "abs": 5}),  # 10 %, not 0.1 / 50
+        ("lost_count", 20, chk.RENDERED, {"value": 20, "abs": 5}),  # 10 % is 2, at least 5
+        ("some_integer", 7, chk.RENDERED, {"value": 7, "abs": 2}),  # 10 % is 1, at least 2
+        ("some_integer", 50, chk.RENDERED, {"value": 50, "abs": 5}),  # 10 %
+        ("detection_error_px.mean", 0.1234, chk.RENDERED, {"max": 0.25}),  # 2 × 0.1234 to two digits
+        ("min_joint_margin", 0.3456, chk.RENDERED, {"min": 0.17}),  # 0.5 × 0.3456 to two digits
+        ("min_joint_margin", 0.0, chk.RENDERED, {"value": 0.0, "abs": 1e-6}),  # no lower bound of 0
+        ("max_speed", 1e-6, chk.DETERMINISTIC, {"value": 1e-6, "rel": 1e-3}),
     ],
 )
 def test_default_spec(metric, value, kind, spec):

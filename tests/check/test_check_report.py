@@ -165,7 +165,9 @@ def test_junit_xml_names_the_suite_its_classes_and_times():
 def _cells(table):
     """The table's cells, row by row (the header first, the dashes left out), whatever the padding."""
     lines = table.splitlines()
-    return [re.split(r"\s{2,}", line) for line in [lines[0], *lines[2:]]]
+    starts = [m.start() for m in re.finditer(r"-+", lines[1])]  # the dashes line marks each column
+    spans = list(zip(starts, [*starts[1:], None], strict=True))
+    return [[line[a:b].strip() for a, b in spans] for line in [lines[0], *lines[2:]]]
 
 
 def test_summary_table_has_a_row_per_scenario_and_says_which_golden_was_updated():
@@ -246,3 +248,14 @@ def test_junit_xml_document_of_a_regression_a_missing_golden_file_and_a_crash():
             )
         ],
     )
+
+
+def test_metric_table_lists_every_metric_and_a_crashed_run_as_one_error_row():
+    # Kills: the crash row written for the other scenarios, its cells or the header mutated.
+    moved = chk.compare_metric("iterations", {"value": 412, "abs": 2}, 342)
+    scenarios = [_scenario("x", chk.FAIL, [moved]), _scenario("e", chk.ERROR, error="boom")]
+    assert _cells(chk.metric_table(scenarios)) == [
+        ["scenario", "metric", "expected", "measured", "verdict"],
+        ["x", "iterations", "412 ± 2", "342", chk.REGRESSED],
+        ["e", "(run)", "", "", "ERROR"],
+    ]

@@ -115,3 +115,41 @@ def test_update_through_the_cli_keeps_hand_set_tolerances(tmp_path, capsys):
     assert new["metrics"]["iterations"] == {"value": expected_iterations, "abs": 7, "note": "hand-set"}
     assert "min_joint_margin" not in new["metrics"]
     assert main(["check", BASE, "--golden", str(gdir)]) == 1  # the original now regresses against it
+
+
+# --- written against surviving mutants of check/update.py (tests/MUTATION.md) -------------------------------
+
+
+def test_a_converged_run_bounds_its_final_error_by_the_scenario_tolerance_and_kind_picks_the_tolerances():
+    # Kills: `converged` not read from the metrics (or read from another key), not handed to default_spec,
+    # and the kind not handed on (a rendered run's iterations get ±max(10, 5 %), a deterministic one ±2).
+    metrics = {"converged": True, "iterations": 100, "final_error_norm": 3e-5}
+    golden, _ = chk.updated_golden(None, "x", "free-camera", chk.RENDERED, metrics, tolerance=1e-4)
+    assert golden["metrics"]["final_error_norm"] == {"max": 1e-4}
+    assert golden["metrics"]["iterations"] == {"value": 100, "abs": 10}
+    golden, _ = _update(None, {**metrics, "converged": False})
+    assert golden["metrics"]["final_error_norm"] == {"value": 3e-5, "rel": 1e-3}
+
+
+def test_the_file_is_named_after_the_run_not_after_the_old_file():
+    # Kills: the old file's scenario / plant / kind copied over the new ones.
+    old = {"scenario": "old", "plant": "ur5", "kind": chk.RENDERED, "metrics": {}}
+    golden, _ = _update(old, {"converged": True})
+    assert (golden["scenario"], golden["plant"], golden["kind"]) == ("x", "free-camera", chk.DETERMINISTIC)
+
+
+def test_an_integer_count_stays_an_integer_and_bounds_are_inclusive():
+    old = {"iterations": {"value": 400, "abs": 2}, "m": {"min": 0.5}, "n": {"max": 1.0, "note": "hand-set"}}
+    golden, warnings = _update({"metrics": old}, {"iterations": 412, "m": 0.5, "n": 1.0})
+    # Kills: an int rounded through sig() to 412.0 (the file would then say 412.0).
+    assert type(golden["metrics"]["iterations"]["value"]) is int
+    # a value exactly at its bound keeps it, and a max-only spec stays as it was. Kills: `>=` → `>` for min,
+    # `<=` → `<` for max, "max" misspelt in the test for a remaining value/min/max.
+    assert golden["metrics"]["m"] == {"min": 0.5} and golden["metrics"]["n"] == {"max": 1.0, "note": "hand-set"}
+    assert warnings == []
+
+
+def test_a_metric_that_is_no_longer_a_number_is_warned_with_its_new_value():
+    golden, warnings = _update({"metrics": {"m": {"value": 1.0, "rel": 0.1}}}, {"m": "fast"})
+    assert warnings == ['x: m is now "fast", not a number: spec replaced by the default']
+    assert golden["metrics"]["m"] == {"equals": "fast"}
