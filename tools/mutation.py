@@ -1,12 +1,15 @@
-"""Mutation run of the control core, outside CI (slow: it runs the covering tests once per mutant).
+"""Mutation run of the control core, the servo loop, the metrics and the check tool, outside CI (slow: it runs
+the covering tests once per mutant).
 
-    python tools/mutation.py                          # every mutant of src/vsredund/control/, then the table
-    python tools/mutation.py 'vsredund.control.laws*'  # only the mutants whose names match
+    python tools/mutation.py                          # every mutant, then the per-module table
+    python tools/mutation.py 'vsredund.servo*'        # only the mutants whose names match (fnmatch)
     python tools/mutation.py --summary                # the per-module table of the last run, nothing re-run
 
-What is mutated and which tests run per mutant live in pyproject.toml [tool.mutmut]: every module of
-control/, against the fast control tests only (tests/control/, test_projectors, test_switching,
-test_joint_limits), so a mutant costs seconds, not a scenario run. mutmut keeps its results in mutants/
+What is mutated and which tests run per mutant live in pyproject.toml [tool.mutmut]: control/, servo.py,
+trajectory.py, metrics.py and check/, against the fast tests of tests/control, tests/servo, tests/check and
+tests/scenarios/test_paper_claims.py (never a `slow` one, nor the multi-second ones that run the loop in
+another process). mutmut's stats run maps each function to the tests that execute it and a mutant runs only
+those, so a check/ mutant never runs a control property test. mutmut keeps its results in mutants/
 (git-ignored) and re-runs only mutants whose function changed. One worker, at low priority: the machines
 this runs on are shared. CI=1 selects the derandomised hypothesis profile (tests/conftest.py), so two runs
 on the same code draw the same examples and give the same score. Scores are recorded in tests/MUTATION.md.

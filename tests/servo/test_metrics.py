@@ -66,11 +66,13 @@ def test_metrics_of_four_rows_read_off_by_hand():
 
 
 def test_chunks_give_the_same_reductions_as_the_whole_run():
-    # The streamed run's summary, fed in chunks of 1, 0 and 3 rows (an empty chunk changes nothing).
-    # Kills: the first error / minimum taken from a later chunk, counts or maxima not accumulated.
+    # The streamed run's summary, fed in chunks of 2, 0 and 2 rows (an empty chunk changes nothing); each
+    # non-empty chunk holds one active, one fallback and one band row. Kills: the first error / minimum
+    # taken from a later chunk, counts (`+=` → `=`) or maxima not accumulated over the chunks.
     summary = RowSummary(COLUMNS, JOINTS, 0.1)
+    assert summary.mean_ratio() == 0.0  # no rows yet. Kills: the mean of no ratios, or 1.0 for it
     rows = _rows()
-    for chunk in (rows[:1], rows[1:1], rows[1:]):
+    for chunk in (rows[:2], rows[2:2], rows[2:]):
         summary.update(chunk)
     _check(compute_metrics(_trajectory(events=["e"], extra_metrics={"taught_error_px": 0.3}, summary=summary)))
 

@@ -40,3 +40,11 @@ def test_to_pandas_without_pandas_says_how_to_get_it(monkeypatch):
     monkeypatch.setitem(sys.modules, "pandas", None)  # `import pandas` now raises ImportError
     with pytest.raises(ImportError, match=r"^Trajectory\.to_pandas\(\) needs pandas: pip install pandas$"):
         _traj().to_pandas()
+
+
+def test_block_and_twist_slice_columns_by_name():
+    traj = _traj()
+    i_e, i_v = traj.columns.index("e0"), traj.columns.index("main_vx")
+    # Kills: block's `start` defaulting to 1 (e1 instead of e0)
+    np.testing.assert_array_equal(traj.block("e", 2), traj.data[:, i_e : i_e + 2])
+    np.testing.assert_array_equal(traj.twist("main_"), traj.data[:, i_v : i_v + 6])
