@@ -31,7 +31,7 @@ class Plant:
         return PlantInfo(n_dof=N, corners_target_m=np.zeros((3, 3)), T_world_target=np.eye(4), joints=joints)
 
     def measure(self):
-        q = None if self.J_cam is None else np.zeros(N)
+        q = None if self.J_cam is None else 0.1 + self.x  # any joint positions, distinct per iteration
         return Measurement(s=self.x.copy(), Z=self.Z, T_cam_target=np.eye(4), q=q, J_cam=self.J_cam)
 
     def apply(self, qdot, dt_s):
@@ -229,6 +229,8 @@ def test_fallback_iterations_are_counted_with_the_first_one_and_events_come_in_o
         "plant event",
     ]
     np.testing.assert_array_equal(traj["fallback"], [0, 0, 0, 1, 0, 1])
+    # without a secondary task there is no g: the ratio is 0. Kills: 1.0 for a missing g.
+    np.testing.assert_array_equal(traj["secondary_ratio"], np.zeros(6))
     # the plant's report wins over the loop's own facts of the same name
     assert dict(traj.extra_metrics) == {"taught_error_px": 0.5, "contacts": 2}
     assert not traj.has_secondary and traj.stop_reason is None and plant.halts == 0
@@ -251,7 +253,19 @@ def test_time_twists_and_the_saturation_factor_of_an_arm_row():
     np.testing.assert_allclose(traj["secondary_ratio"], [1.0, 1.0])
     # the applied joint velocities are the plant's (scaled) ones: 0.5·(−0.5, 0.1, 0, …)
     np.testing.assert_allclose(traj.block("qdot_", N, start=1)[0], [-0.25, 0.05, 0, 0, 0, 0], atol=1e-15)
+    # the measured joint positions, 0.1 + x_0. Kills: q not recorded (`q = None`, `q is None`).
+    np.testing.assert_allclose(traj.block("q_", N, start=1)[0], [1.1, 0.1, 0.1, 0.1, 0.1, 0.1])
     assert traj.has_secondary
+
+
+def test_free_camera_rows_carry_the_saturation_factor_and_a_zero_g_has_ratio_0():
+    # The plant scales by 0.5: main twist = 0.5·q̇_main = 0.5·(−0.5, 0, …). Kills: `scale / q̇_main`.
+    # g = 0 (a secondary task that asks nothing): ‖P g‖/‖g‖ is 0, not 0/0. Kills: the zero-g guard `>` → `>=`,
+    # always taken, or 1.0 for it.
+    plant = Plant(E0, scale=0.5)
+    traj = _loop(plant, Scripted(tasks=("a task",)), max_iterations=1).run()
+    np.testing.assert_allclose(traj.twist("main_")[0], [-0.25, 0, 0, 0, 0, 0])
+    assert traj["secondary_ratio"][0] == 0.0 and traj.has_secondary
 
 
 def test_a_converged_arm_row_logs_the_commanded_twists_unscaled():

@@ -4,11 +4,12 @@ with expectations written by hand (the surviving mutants of trajectory.py they k
 from __future__ import annotations
 
 import sys
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
-from vsredund.trajectory import Trajectory, column_names
+from vsredund.trajectory import Trajectory, TrajectoryRecorder, column_names
 
 
 def _traj(rows=3):
@@ -48,3 +49,48 @@ def test_block_and_twist_slice_columns_by_name():
     # Kills: block's `start` defaulting to 1 (e1 instead of e0)
     np.testing.assert_array_equal(traj.block("e", 2), traj.data[:, i_e : i_e + 2])
     np.testing.assert_array_equal(traj.twist("main_"), traj.data[:, i_v : i_v + 6])
+
+
+class _Sink:
+    def __init__(self):
+        self.columns, self.chunks = None, []
+
+    def start(self, columns):
+        self.columns = columns
+
+    def write(self, rows):
+        self.chunks.append(rows.copy())
+
+
+def _iteration(k):
+    """An iteration record whose row is k everywhere it is written (one feature, free camera)."""
+    step = SimpleNamespace(
+        error_norm=k, switch_weight=k, law_weight=k, projector_weight=k, gain=k, degenerate=False,
+        qdot_secondary=np.zeros(6), g=None,
+    )  # fmt: skip
+    twist = np.full(6, float(k))
+    m = SimpleNamespace(s=np.array([float(k)]), q=None)
+    return SimpleNamespace(k=k, time_s=k, measurement=m, error=np.array([float(k)]), step=step,
+                           twists=(twist, twist, twist), applied=None)  # fmt: skip
+
+
+def test_rows_beyond_a_chunk_are_kept_in_order_or_streamed_chunk_by_chunk():
+    # chunks of 3 rows, 7 iterations: kept, the 7 rows in order; streamed, chunks of 3, 3 and 1 rows and only
+    # the last row in memory. Kills: the chunk full test on the chunk's columns instead of its rows.
+    kept = TrajectoryRecorder(1, None, chunk_rows=3)
+    for k in range(7):
+        kept.record(_iteration(k))
+    np.testing.assert_array_equal(kept.finish()[:, 0], np.arange(7))
+    sink = _Sink()
+    streamed = TrajectoryRecorder(1, None, sink=sink, chunk_rows=3)
+    for k in range(7):
+        streamed.record(_iteration(k))
+    last = streamed.finish()
+    assert sink.columns == column_names(1, None) and [c.shape[0] for c in sink.chunks] == [3, 3, 1]
+    assert last.shape == (1, len(sink.columns)) and last[0, 0] == 6 and streamed.rows == 7
+
+
+def test_a_streamed_recorder_without_rows_finishes_with_an_empty_table():
+    # Kills: the "no row yet" marker initialised to something else than None.
+    recorder = TrajectoryRecorder(1, None, sink=_Sink(), chunk_rows=3)
+    assert recorder.finish().shape == (0, len(column_names(1, None)))
