@@ -11,7 +11,9 @@ import numpy as np
 
 from vsredund.control import ControlStep, DenseProjector
 from vsredund.plant import Applied, JointInfo, Measurement, PlantInfo, PlantReport
-from vsredund.servo import ServoLoop
+from vsredund.errors import ServoStop
+from vsredund.metrics import compute_metrics
+from vsredund.servo import Outcome, ServoLoop, Stopped
 
 N = 6
 
@@ -32,7 +34,10 @@ class Plant:
 
     def measure(self):
         q = None if self.J_cam is None else 0.1 + self.x  # any joint positions, distinct per iteration
-        return Measurement(s=self.x.copy(), Z=self.Z, T_cam_target=np.eye(4), q=q, J_cam=self.J_cam)
+        proximity = None if self.J_cam is None else "near"  # a stand-in the fake controller only hands back
+        return Measurement(
+            s=self.x.copy(), Z=self.Z, T_cam_target=np.eye(4), q=q, J_cam=self.J_cam, proximity=proximity
+        )
 
     def apply(self, qdot, dt_s):
         self.applied += 1
@@ -68,12 +73,13 @@ class Scripted:
     """q̇_main = −0.5·e plus a fixed `extra` command; `degenerate` at the listed iterations; secondary tasks
     `tasks`; `gain` reported in the step."""
 
-    def __init__(self, extra=(0.0,) * N, *, gain=0.5, degenerate_at=(), tasks=(), secondary=(0.0,) * N):
+    def __init__(self, extra=(0.0,) * N, *, gain=0.5, degenerate_at=(), tasks=(), secondary=(0.0,) * N, law=-0.5):
         self.extra, self.gain, self.degenerate_at, self.tasks = np.array(extra, float), gain, degenerate_at, tasks
-        self.secondary, self.k = np.array(secondary, float), 0
+        self.secondary, self.k, self.law, self.calls = np.array(secondary, float), 0, law, []
 
     def compute(self, e, J, q=None, J_cam=None, proximity=None):
-        main = -0.5 * e + self.extra
+        self.calls.append((q, J_cam, proximity))
+        main = self.law * e + self.extra
         degenerate, self.k = self.k in self.degenerate_at, self.k + 1
         g = self.secondary if self.tasks else None
         P = DenseProjector(np.eye(N))
@@ -96,7 +102,8 @@ E0 = [1.0, 0.0, 0.0, 0.0, 0.0, 0.0]
 def test_a_linear_speed_at_the_bound_passes_and_above_it_stops_with_the_gain_as_cause():
     # iteration 0 commands v = −0.5·1 + 10.5 = 10 m/s along x: exactly the 10 m/s bound, not beyond it.
     # Kills `v @ v > bound²` → `>=` (the loop's test) — the run goes on.
-    at_bound = _loop(Plant(E0), Scripted([10.5, 0, 0, 0, 0, 0], gain=1.0), max_command_linear_speed_mps=10.0)
+    # ω_x = 0.5 rad/s (no angular bound) must not count in ‖v‖. Kills: v = twist[:4] in the loop's test.
+    at_bound = _loop(Plant(E0), Scripted([10.5, 0, 0, 0.5, 0, 0], gain=1.0), max_command_linear_speed_mps=10.0)
     traj = at_bound.run()
     assert "runaway" not in (traj.stop_reason or "")
     # 10.5 + 0.5 = 11 m/s > 10: stopped at iteration 0, λ·dt = 1·1 = 1 ≥ 1 is the cause (the boundary of the
@@ -152,6 +159,9 @@ def test_the_message_names_the_bound_actually_broken_when_another_speed_sits_at_
         max_command_joint_speed_rad_s=0.75,
     )
     assert "|q̇_4| = 1 rad/s > 0.75 rad/s" in (loop.run().stop_reason or "")
+    # ‖ω‖ = 1 rad/s exactly at its bound alone passes. Kills: `w @ w > bound²` → `>=` in the loop's test.
+    loop = _loop(Plant(E0), Scripted([0.5, 0, 0, 1.0, 0, 0]), max_command_angular_speed_rad_s=1.0, max_iterations=1)
+    assert loop.run().stop_reason is None
 
 
 def _cause(**kwargs):
@@ -189,13 +199,14 @@ def test_otherwise_the_likely_cause_names_the_jacobians_smallest_and_largest_sin
 class Recorder:
     def __init__(self, loop=None, stop_after=None):
         self.loop, self.stop_after = loop, stop_after
-        self.started, self.rows, self.finished = None, [], None
+        self.started, self.info, self.rows, self.outcomes, self.finished = None, None, [], [], None
 
     def on_start(self, info, columns):
-        self.started = list(columns)
+        self.started, self.info = list(columns), info
 
     def on_iteration(self, it, row):
         self.rows.append((it.k, row.copy()))
+        self.outcomes.append(it.outcome)
         if self.stop_after is not None and it.k == self.stop_after:
             self.loop.request_stop("SIGTERM")
 
@@ -213,7 +224,7 @@ def test_a_stop_requested_during_iteration_2_ends_the_run_before_iteration_3_and
     assert traj.stop_reason == "interrupted by SIGTERM before iteration 3"
     assert traj.events == ["interrupted: interrupted by SIGTERM before iteration 3 (3 iterations recorded)"]
     # the observers saw every row, the columns first and the trajectory last
-    assert observer.started == traj.columns and observer.finished is traj
+    assert observer.started == traj.columns and observer.finished is traj and observer.info.n_dof == N
     assert [k for k, _ in observer.rows] == [0, 1, 2]
     np.testing.assert_array_equal(np.array([r for _, r in observer.rows]), traj.data)
 
@@ -221,19 +232,24 @@ def test_a_stop_requested_during_iteration_2_ends_the_run_before_iteration_3_and
 def test_fallback_iterations_are_counted_with_the_first_one_and_events_come_in_order():
     report = PlantReport(metrics={"contacts": 2, "taught_error_px": 0.5}, events=("plant event",))
     plant = Plant(E0, report=report)
-    loop = _loop(plant, Scripted(degenerate_at=(3, 5)), max_iterations=6, extra_metrics={"taught_error_px": 0.1})
+    loop = _loop(plant, Scripted(degenerate_at=(0, 3)), max_iterations=6, extra_metrics={"taught_error_px": 0.1})
     traj = loop.run()
+    # first at 0, not at 3. Kills: the "no fallback yet" test `< 0` → `<= 0` or `< 1`.
     assert traj.events == [
-        "norm operator singular (e = 0 or e in Ker(J^T)) at 2 iteration(s), first at 3: "
+        "norm operator singular (e = 0 or e in Ker(J^T)) at 2 iteration(s), first at 0: "
         "classical law/projector used there",
         "plant event",
     ]
-    np.testing.assert_array_equal(traj["fallback"], [0, 0, 0, 1, 0, 1])
+    np.testing.assert_array_equal(traj["fallback"], [1, 0, 0, 1, 0, 0])
     # without a secondary task there is no g: the ratio is 0. Kills: 1.0 for a missing g.
     np.testing.assert_array_equal(traj["secondary_ratio"], np.zeros(6))
     # the plant's report wins over the loop's own facts of the same name
     assert dict(traj.extra_metrics) == {"taught_error_px": 0.5, "contacts": 2}
     assert not traj.has_secondary and traj.stop_reason is None and plant.halts == 0
+    # the budget ran out: neither converged nor interrupted (False, not None); kept in memory (no
+    # streamed_rows); dt, s* and the band as the loop's. Kills: those Trajectory fields wired to None.
+    assert traj.converged is False and traj.interrupted is False and traj.streamed_rows is None
+    assert traj.dt_s == 1.0 and traj.s_star is loop.task.s_star and traj.band_rho is None
 
 
 def test_time_twists_and_the_saturation_factor_of_an_arm_row():
@@ -276,3 +292,58 @@ def test_a_converged_arm_row_logs_the_commanded_twists_unscaled():
     assert traj.converged and plant.applied == 0
     np.testing.assert_allclose(traj.twist("main_")[0], [-1e-4, 0, 0, 0, 0, 0], rtol=1e-12)
     assert traj["saturation_scale"][0] == 1.0
+
+
+def test_the_controller_gets_the_measured_joints_and_proximity():
+    # Kills: q or proximity not handed to the controller (the joint-limit and obstacle tasks need them).
+    plant = Plant(E0, J_cam=np.eye(N))
+    controller = Scripted()
+    _loop(plant, controller, max_iterations=1).run()
+    ((q, J_cam, proximity),) = controller.calls
+    np.testing.assert_array_equal(q, 0.1 + np.array(E0))
+    assert J_cam is plant.J_cam and proximity == "near"
+
+
+def test_a_lost_measurement_is_a_stop_of_that_iteration():
+    plant = Plant(E0)
+    plant.measure = lambda: (_ for _ in ()).throw(ServoStop("target lost"))
+    assert _loop(plant, Scripted()).step(4) == Stopped(4, "target lost at iteration 4")  # Kills: Stopped(None, …)
+
+
+def test_the_error_at_the_tolerance_or_at_the_divergence_bound_is_neither_converged_nor_diverged():
+    # ‖e_0‖ = 1e-3 = tolerance: not converged (the rule is ‖e‖ < tolerance). Kills: `<` → `<=`.
+    traj = _loop(Plant([1e-3, 0, 0, 0, 0, 0]), Scripted(), max_iterations=1).run()
+    assert not traj.converged and len(traj) == 1
+    # q̇ = +e doubles e: ‖e_2‖ = 4 = 4·‖e_0‖ is at the bound (not beyond it), ‖e_3‖ = 8 is beyond.
+    # Kills: `>` → `>=` on the divergence bound. The stop row and what observers see of it are complete.
+    observer = Recorder()
+    loop = _loop(Plant(E0), Scripted(law=1.0), divergence_factor=4.0, dt_s=0.5, observers=[observer])
+    loop.controller.law = 2.0  # x ← x + 2e·0.5 = 2x
+    traj = loop.run()
+    assert traj.stop_reason == "diverged at iteration 3 (‖e‖ = 8)"
+    # Kills: the stop row's k, time or e, or its outcome, wired to None
+    assert traj["iteration"][-1] == 3 and traj["time"][-1] == 1.5 and traj["e0"][-1] == 8.0
+    assert observer.outcomes == [Outcome.CONTINUE] * 3 + [Outcome.STOPPED]
+
+
+def test_a_streamed_arm_run_has_the_same_metrics_as_one_kept_in_memory():
+    # Kills: the streamed summary built without the joint columns, the joints or the band (min_joint_margin
+    # and band_iterations would go missing or differ).
+    class Sink:
+        def start(self, columns):
+            pass
+
+        def write(self, rows):
+            pass
+
+    def metrics(sink):
+        plant = Plant(E0, J_cam=np.eye(N))
+        traj = _loop(plant, Scripted(), band_rho=0.45, row_sink=sink, max_iterations=5).run()
+        return traj, compute_metrics(traj)
+
+    kept, kept_metrics = metrics(None)
+    streamed, streamed_metrics = metrics(Sink())
+    assert streamed.streamed_rows == len(kept) == 5
+    # limits ±π, ρ = 0.45: the band is |q_i| > π − 0.9π = 0.314 rad; q_1 = 0.1 + 0.5^k: in it for k = 0, 1, 2
+    assert kept_metrics["band_iterations"] == 3
+    assert streamed_metrics == kept_metrics
