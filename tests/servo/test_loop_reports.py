@@ -10,9 +10,9 @@ from __future__ import annotations
 import numpy as np
 
 from vsredund.control import ControlStep, DenseProjector
-from vsredund.plant import Applied, JointInfo, Measurement, PlantInfo, PlantReport
 from vsredund.errors import ServoStop
 from vsredund.metrics import compute_metrics
+from vsredund.plant import Applied, JointInfo, Measurement, PlantInfo, PlantReport
 from vsredund.servo import Outcome, ServoLoop, Stopped
 
 N = 6
