@@ -259,3 +259,14 @@ def test_metric_table_lists_every_metric_and_a_crashed_run_as_one_error_row():
         ["x", "iterations", "412 ± 2", "342", chk.REGRESSED],
         ["e", "(run)", "", "", "ERROR"],
     ]
+
+
+def test_status_line_lists_every_regression_and_new_metric_and_an_update():
+    # Kills: the names joined with another separator, ", golden updated" mutated or replacing the rest.
+    moved = [chk.compare_metric(m, {"value": 1}, 2) for m in ("a", "b")]
+    new = [chk.MetricResult(m, "", "1", chk.NEW) for m in ("c", "d")]
+    s = _scenario("x", chk.FAIL, [*moved, *new], wall_time_s=0.125)
+    s.updated = True
+    assert (
+        chk.status_line(s) == "x: regressed (a, b), 2 metric(s) not in the golden file (c, d), golden updated in 0.12 s"
+    )
