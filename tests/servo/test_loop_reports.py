@@ -167,8 +167,10 @@ def test_the_message_names_the_bound_actually_broken_when_another_speed_sits_at_
 def _cause(**kwargs):
     """The likely cause named for a 20 m/s command at iteration 0 (bound 1 m/s), λ = 0.5, dt = 1."""
     task = kwargs.pop("task", None)
+    goal = kwargs.pop("goal_depths_m", None)
     plant = Plant(E0, **kwargs)
-    reason = _loop(plant, Scripted([20.0, 0, 0, 0, 0, 0]), task, max_command_linear_speed_mps=1.0).run().stop_reason
+    loop = _loop(plant, Scripted([20.0, 0, 0, 0, 0, 0]), task, max_command_linear_speed_mps=1.0, goal_depths_m=goal)
+    reason = loop.run().stop_reason
     assert reason is not None
     return reason.split("(likely cause: ", 1)[1]
 
@@ -177,9 +179,9 @@ def test_the_likely_cause_is_a_depth_below_1_cm_now_then_at_the_goal():
     assert _cause(Z=(1.0, 0.005, 2.0)).startswith("a degenerate depth: Z = 0.005 m, the target on or behind")
     # exactly 1 cm is not degenerate (the rule is Z < 1 cm). Kills: `<` → `<=` on the depth and the goal depth.
     assert not _cause(Z=(1.0, 0.01, 2.0)).startswith("a degenerate depth")
-    goal = _cause(task=Task(Z_star=[0.5, 0.002]))
+    goal = _cause(goal_depths_m=np.array([0.5, 0.002]))
     assert goal.startswith("a degenerate goal depth: Z* = 0.002 m, the goal pose almost on the camera")
-    assert not _cause(task=Task(Z_star=[0.5, 0.01])).startswith("a degenerate goal depth")
+    assert not _cause(goal_depths_m=np.array([0.5, 0.01])).startswith("a degenerate goal depth")
 
 
 def test_otherwise_the_likely_cause_names_the_jacobians_smallest_and_largest_singular_values():
