@@ -274,29 +274,30 @@ def build_arm_loop(scenario: Scenario) -> ServoLoop:
     if scenario.secondary.joint_velocity is not None:
         _joint_vector(scenario, "[secondary] joint_velocity", scenario.secondary.joint_velocity, kin.n)
 
-    sim = None
     rendered = scenario.features is FeatureSource.RENDERED
-    if scenario.robot.mode is RobotMode.DYNAMIC or rendered or scenario.obstacles:
-        from vsredund.sim.mujoco import pool
+    # Every arm run has its MuJoCo scene: the floor, board and self-collision check needs it (pooled, so a
+    # process compiles it once; the check costs ~10 µs an iteration, vsredund.sim.mujoco.collisions).
+    from vsredund.sim.mujoco import pool
+    from vsredund.sim.mujoco.collisions import SceneCollisions
 
-        samples = None
-        if rendered:
-            # antialiasing of the wrist image: the measured trade-offs are in vision/rendered.py
-            from vsredund.vision.rendered import MSAA_SAMPLES
+    samples = None
+    if rendered:
+        # antialiasing of the wrist image: the measured trade-offs are in vision/rendered.py
+        from vsredund.vision.rendered import MSAA_SAMPLES
 
-            samples = MSAA_SAMPLES if scenario.vision.antialiasing is Antialiasing.MSAA else 0
-        # the process's built arm of this scene when it has one (reset: as if just built), with its GL contexts
-        sim = pool.lease(kin.description, offscreen_samples=samples, obstacles=_obstacle_geoms(scenario))
-        sim.set_target(T_world_target, scenario.target.side_m)
+        samples = MSAA_SAMPLES if scenario.vision.antialiasing is Antialiasing.MSAA else 0
+    # the process's built arm of this scene when it has one (reset: as if just built), with its GL contexts
+    sim = pool.lease(kin.description, offscreen_samples=samples, obstacles=_obstacle_geoms(scenario))
+    sim.set_target(T_world_target, scenario.target.side_m)
     source: FeatureSourceContract = AnalyticFeatures(corners)
     extra_metrics: dict[str, float] = {}
     camera = None
-    if rendered and sim is not None:
+    if rendered:
         source, s_star, Z_star, camera = _rendered_source(
             scenario, kin, sim, corners, T_world_target, T_cam_target_goal, s_star, Z_star, q_start, extra_metrics
         )
     distances = None
-    if scenario.obstacles and sim is not None:
+    if scenario.obstacles:
         from vsredund.sim.mujoco.distances import ObstacleDistances
 
         distances = ObstacleDistances(sim)
@@ -314,11 +315,9 @@ def build_arm_loop(scenario: Scenario) -> ServoLoop:
         gravity_compensation=scenario.robot.gravity_compensated,
         obstacles=distances,
         occluder=rendered and (scenario.occluder is not None or scenario.vision.occluder_at_s is not None),
+        collisions=SceneCollisions(sim),
     )
-    if sim is not None:
-        from vsredund.sim.mujoco import pool
-
-        pool.give_back_when_collected(plant, sim)  # the plant owns the arm for this run
+    pool.give_back_when_collected(plant, sim)  # the plant owns the arm for this run
     tasks = secondary_tasks(scenario, kin.q_min, kin.q_max)
     return _servo_loop(scenario, plant, s_star, Z_star, tasks, extra_metrics)
 

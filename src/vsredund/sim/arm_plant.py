@@ -24,7 +24,11 @@ being linear in q̇; recorded as ``saturation_scale``); a command that would tak
 limit within the period is never applied — the run stops with the joint's name and limit. With obstacles
 (``obstacles``, MuJoCo's distance queries), every measurement carries the robot–obstacle distances and their
 Jacobians (:class:`vsredund.control.secondary.Proximity`), and a command after which a robot geom would touch
-an obstacle (distance ≤ 0) is never applied either: the run stops naming the link and the obstacle.
+an obstacle (distance ≤ 0) is never applied either: the run stops naming the link and the obstacle. The same
+holds for the arm's own world (:class:`vsredund.sim.mujoco.collisions.SceneCollisions`, on every arm run): a
+start, or a command after which, a link or the camera is below the floor, in the target board or in another
+link of the arm stops the run with the two named (dynamic mode: detected after the period, physics cannot be
+undone).
 """
 
 from __future__ import annotations
@@ -47,6 +51,7 @@ from vsredund.vision.source import Features, FeatureSource
 if TYPE_CHECKING:
     from vsredund.robot.kinematics import ArmKinematics
     from vsredund.sim.mujoco import MujocoArm
+    from vsredund.sim.mujoco.collisions import SceneCollisions
     from vsredund.sim.mujoco.distances import ObstacleDistances
     from vsredund.vision.camera import PinholeCamera
 
@@ -126,6 +131,7 @@ class ArmPlant:
         gravity_compensation: bool = True,
         obstacles: ObstacleDistances | None = None,
         occluder: bool = False,
+        collisions: SceneCollisions | None = None,
     ) -> None:
         mode = RobotMode(mode)
         if mode is RobotMode.DYNAMIC and sim is None:
@@ -147,6 +153,8 @@ class ArmPlant:
         self.torque_saturated_iterations = 0
         self.peak_torque_demand_ratio = 0.0
         self.obstacles = obstacles
+        self.collisions = collisions
+        self._collision_free_q: NDArray[np.float64] | None = None  # the last q found clear, not queried twice
         self.time_s = 0.0  # the plant's clock: moving obstacles are placed at it
         self.min_obstacle_distance_m = np.inf
         self.camera = camera
@@ -169,6 +177,7 @@ class ArmPlant:
     def measure(self) -> Measurement:
         q = self.sim.q if self.mode is RobotMode.DYNAMIC and self.sim is not None else self.q
         self.q = q
+        self._check_collisions(q)  # the start (and, dynamic mode, where physics took the arm)
         T_world_cam, J_cam = self.kin.camera_pose_and_jacobian(q)
         self._J_cam, self._T_world_cam = J_cam, T_world_cam
         T_cam_target = inverse(T_world_cam) @ self.T_world_target
@@ -227,6 +236,7 @@ class ArmPlant:
             self.torque_saturated_iterations += int(result.torque_saturated.any())
             self.peak_torque_demand_ratio = max(self.peak_torque_demand_ratio, result.peak_torque_demand_ratio)
             self._check_limits(result.q)
+            self._check_collisions(result.q)
             self._proximity(result.q, self.time_s + dt_s)  # after the fact: physics cannot be undone
             # What the arm did over the period (module docstring), not the servo's state at its end.
             qdot_applied = (result.q - self.q) / dt_s
@@ -236,6 +246,7 @@ class ArmPlant:
             self.time_s += dt_s
             return Applied(twist_cam=twist_cam, qdot=qdot_applied, scale=scale)
         self._proximity(q_next, self.time_s + dt_s, applying=True)
+        self._check_collisions(q_next, applying=True)
         self.q = q_next
         self.time_s += dt_s
         return Applied(twist_cam=self._J_cam @ qdot, qdot=qdot, scale=scale)
@@ -301,6 +312,20 @@ class ArmPlant:
             drift_m_s=-np.einsum("ik,ik->i", normal, pairs.velocity_obstacle_world),
             labels=tuple(f"link {link} and obstacle #{k}" for link, k in zip(pairs.links, pairs.obstacle, strict=True)),
         )
+
+    def _check_collisions(self, q: NDArray[np.float64], *, applying: bool = False) -> None:
+        """ServoStop when the arm at q is below the floor, in the target board or in itself (``applying``: the
+        command that would lead there is not applied)."""
+        if self.collisions is None:
+            return
+        clear = self._collision_free_q
+        if clear is not None and np.array_equal(clear, q):
+            return
+        contact = self.collisions.first_contact(q)
+        if contact is not None:
+            what = "; command not applied" if applying else ""
+            raise ServoStop(f"collision: {contact}{what}")
+        self._collision_free_q = q.copy()
 
     def _check_limits(self, q: NDArray[np.float64]) -> None:
         below = q < self.q_min
