@@ -29,6 +29,7 @@ if TYPE_CHECKING:
     from vsredund.config import Scenario
     from vsredund.servo import ServoLoop
     from vsredund.sim.arm_plant import ArmPlant
+    from vsredund.sim.mujoco.collisions import SceneCollisions
     from vsredund.vision.rendered import RenderedFeatures
 
 
@@ -190,6 +191,34 @@ def bench_arm_kinematic(names: tuple[str, ...] = ("panda-case2b", "ur5-case2b"))
     return out
 
 
+def bench_collision_check(names: tuple[str, ...] = ("panda-case2b", "ur5-case2b")) -> dict[str, float]:
+    """The floor / board / self-collision query of every arm iteration (SceneCollisions.first_contact), over
+    the configurations of the analytic run of `name`, and that run's whole iteration for comparison."""
+    from vsredund.build import build_loop
+    from vsredund.config import load_scenario, resolve_scenario
+    from vsredund.sim.arm_plant import ArmPlant
+
+    out = {}
+    for name in names:
+        scenario = load_scenario(resolve_scenario(name)).with_(vision={"features": "analytic"})
+        loop = build_loop(scenario)
+        trajectory = loop.run()
+        plant = loop.plant
+        if not isinstance(plant, ArmPlant) or plant.collisions is None:
+            raise RuntimeError(f"bench_collision_check: {name} is not an arm run with the collision check")
+        check = plant.collisions
+        configurations = trajectory.block("q_", plant.n_dof, start=1)
+        seconds = best_of(partial(_check_all, check, configurations), number=1)
+        out[f"collision check per iteration ({name}, {len(configurations)} configurations)"] = seconds / len(
+            configurations
+        )
+    return out
+
+
+def _check_all(check: SceneCollisions, configurations: np.ndarray) -> list[str | None]:
+    return [check.first_contact(q) for q in configurations]
+
+
 def _rendered_plant(loop: ServoLoop) -> tuple[ArmPlant, RenderedFeatures]:
     """The arm plant of a rendered loop and its rendered feature source (the bench times their parts)."""
     from vsredund.sim.arm_plant import ArmPlant
@@ -327,6 +356,7 @@ def main(argv: list[str] | None = None) -> int:
                 **bench_control_law(),
                 **bench_free_camera(),
                 **bench_arm_kinematic(),
+                **bench_collision_check(),
                 **bench_rendered(),
                 **bench_arm_reuse(),
             }

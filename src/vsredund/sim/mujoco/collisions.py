@@ -17,8 +17,9 @@ here on weld bodies so that it also covers the first moving link against the bas
 MuJoCo's own filter leaves in. Obstacles (``[[obstacles]]``) are :mod:`vsredund.sim.mujoco.distances`'
 business and the occluder collides with nothing: both are ignored here.
 
-Cost (measured on the 2-core machine, `vsredund.bench.bench_collision_check`): about 10 µs a query on the
-UR5 and the Panda, so every geom of the arm is checked at every iteration.
+Cost (`vsredund.bench.bench_collision_check`, 2-core machine under load): 5.6 µs a query on the UR5, 6.0 µs
+on the Panda over the configurations of their case-2b runs (no contact, the usual case: the broad phase
+rejects every pair), so every geom of the arm is checked at every iteration, the camera housing included.
 """
 
 from __future__ import annotations
@@ -79,11 +80,15 @@ class SceneCollisions:
         d.mocap_quat[:] = sim.data.mocap_quat
         mujoco.mj_kinematics(m, d)
         mujoco.mj_collision(m, d)
+        if d.ncon == 0:  # the usual case: reading d.contact (a view of the whole contact buffer) costs 0.1 ms
+            return None
+        contact = d.contact
+        geoms, dists = contact.geom[: d.ncon], contact.dist[: d.ncon]
         worst: tuple[float, str] | None = None
-        for c in d.contact[: d.ncon]:
-            what = self._forbidden(int(c.geom[0]), int(c.geom[1]))
-            if what is not None and (worst is None or c.dist < worst[0]):
-                worst = (float(c.dist), what)
+        for (g1, g2), dist in zip(geoms, dists, strict=True):
+            what = self._forbidden(int(g1), int(g2))
+            if what is not None and (worst is None or dist < worst[0]):
+                worst = (float(dist), what)
         if worst is None:
             return None
         return f"{worst[1]} (penetration {-1000.0 * worst[0]:.1f} mm)"
