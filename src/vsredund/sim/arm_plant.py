@@ -154,7 +154,8 @@ class ArmPlant:
         self.peak_torque_demand_ratio = 0.0
         self.obstacles = obstacles
         self.collisions = collisions
-        self._collision_free_q: NDArray[np.float64] | None = None  # the last q found clear, not queried twice
+        # the last q found clear (the plant's q arrays are replaced, never written in place)
+        self._collision_free_q: NDArray[np.float64] | None = None
         self.time_s = 0.0  # the plant's clock: moving obstacles are placed at it
         self.min_obstacle_distance_m = np.inf
         self.camera = camera
@@ -318,14 +319,13 @@ class ArmPlant:
         command that would lead there is not applied)."""
         if self.collisions is None:
             return
-        clear = self._collision_free_q
-        if clear is not None and np.array_equal(clear, q):
+        if q is self._collision_free_q:  # the q that apply() checked and made the plant's: never queried twice
             return
         contact = self.collisions.first_contact(q)
         if contact is not None:
             what = "; command not applied" if applying else ""
             raise ServoStop(f"collision: {contact}{what}")
-        self._collision_free_q = q.copy()
+        self._collision_free_q = q
 
     def _check_limits(self, q: NDArray[np.float64]) -> None:
         below = q < self.q_min
