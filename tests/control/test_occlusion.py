@@ -163,3 +163,35 @@ def test_parameters_are_checked():
         OcclusionAvoidance(10.0, 20.0)
     with pytest.raises(ValueError, match="lambda_tune"):
         OcclusionAvoidance(40.0, 15.0, lambda_tune=2.0)
+
+
+@settings(max_examples=40, deadline=None)
+@given(seeds)
+def test_margin_critical_is_never_crossed_over_random_main_task_velocities(seed):
+    """The occlusion task's own safety property, on the margins' real interaction matrix: the rows of
+    occlusion_margins for a random scene (a static disc), the camera twist as the controlled velocity (P = I,
+    the large operator's full freedom), integrated m ← m + dt·rows·(v_main + g) from inside the band with a
+    random main-task twist (re-drawn with jitter every step) under the band law's step condition: no feature's
+    margin goes below margin_critical_px. Where the margins' Gram matrix is near-singular (two features
+    equidistant along one direction) nothing is claimed, as for the obstacle task."""
+    rng = np.random.default_rng(seed)
+    points, center, radius = scene(rng)
+    s, Z = features(points)
+    _, rows, _ = occlusion_margins(s, Z, center, radius, F_PX)
+    t, band = task(), task().band
+    M = rows @ rows.T
+    if np.min(np.diag(M) / np.einsum("ij,ij->i", rows, rows)) < band.pivot_floor or np.linalg.eigvalsh(M).min() < 1e-3:
+        return  # outside the band law's guarantee (its pivots and M positive definite)
+    twist_base = rng.uniform(-1.0, 1.0, 6) * np.array([0.05, 0.05, 0.05, 0.2, 0.2, 0.2])
+    margin = rng.uniform(band.stop_distance_m, SAFE_PX + 10.0, 4)
+    entered = False
+    for _ in range(300):
+        v_main = twist_base * rng.uniform(0.5, 1.5)
+        g = t.joint_velocity(context(margin, rows, v_main, np.eye(6)))
+        rate = rows @ (v_main + g)
+        speed = max(float(np.abs(rows @ v_main).max()), float(np.abs(rate).max()), 1e-6)
+        dt = 0.5 * (1.0 - band.stop_fraction) * band.band_m / speed  # the band law's step condition
+        margin = margin + dt * rate
+        entered |= bool(np.any(margin < SAFE_PX))
+        assert np.all(margin >= CRIT_PX - 1e-9), margin
+    assert entered or np.all(margin >= SAFE_PX)
