@@ -23,22 +23,25 @@ import math
 import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any, ClassVar
+from typing import Any
 
 import numpy as np
 
+from vsredund.config.arm import JointLimitsConfig, RobotConfig, VisionConfig
+from vsredund.config.avoidance import (
+    ObstacleAvoidanceConfig,
+    ObstacleConfig,
+    OccluderConfig,
+    OcclusionAvoidanceConfig,
+)
 from vsredund.config.enums import (
-    Antialiasing,
     DepthChoice,
     DesiredSource,
     FeatureSource,
     GainSchedule,
-    JointLimitTask,
     Law,
-    ObstacleShape,
     PlantKind,
     Projector,
-    RobotMode,
     Switch,
 )
 from vsredund.config.fields import NON_NEGATIVE, POSITIVE, ConfigError, Range, Section, Vec6, internal, setting
@@ -196,97 +199,6 @@ class SecondaryConfig(Section):
         return None if v is None else (*v[:3], *np.deg2rad(v[3:]).tolist())
 
 
-@dataclass(frozen=True)
-class RobotConfig(Section):
-    TABLE = "robot"
-    seed: tuple[float, ...] | None = setting(
-        None, "arms: IK seed for the start configuration (default: the model's home)", unit="rad"
-    )
-    start_joints: tuple[float, ...] | None = setting(
-        None, "arms: start configuration instead of IK from [camera] start", unit="rad"
-    )
-    mode: RobotMode = setting(RobotMode.KINEMATIC, "arms: integrate q exactly, or MuJoCo physics with velocity servos")
-    gravity_compensation: bool | None = setting(
-        None,
-        "dynamic mode: Pinocchio's gravity torque g(q) fed forward to the joint servos (default true); "
-        "false lets the servos carry the arm's weight",
-    )
-
-    def check(self) -> None:
-        if self.seed is not None and self.start_joints is not None:
-            raise ConfigError("[robot] give either seed (IK from [camera] start) or start_joints, not both")
-        if self.gravity_compensation is not None and self.mode is not RobotMode.DYNAMIC:
-            raise ConfigError(
-                "[robot] gravity_compensation only acts in mode = 'dynamic' (the kinematic mode has no forces)"
-            )
-
-    @property
-    def gravity_compensated(self) -> bool:
-        """On unless the file says false: a real arm's controller compensates gravity."""
-        return self.gravity_compensation is not False
-
-
-@dataclass(frozen=True)
-class VisionConfig(Section):
-    TABLE = "vision"
-    features: FeatureSource = setting(
-        FeatureSource.RENDERED, "arms: features from the rendered wrist image (OpenCV corners) or the projection"
-    )
-    desired: DesiredSource = setting(
-        DesiredSource.ANALYTIC, "s*: projection of [camera] goal, or taught: detected in the image rendered at the goal"
-    )
-    # The noise is added to the 8-bit image, so its unit is grey levels; it was once misnamed noise_px_std.
-    RENAMED: ClassVar[Mapping[str, str]] = {
-        "noise_px_std": "noise_grey_std (the noise is in grey levels 0-255, not pixels)"
-    }
-    noise_grey_std: float = setting(
-        0.0, "rendered: Gaussian noise added to every pixel", unit="grey levels (0-255)", valid=NON_NEGATIVE
-    )
-    blur_px: float = setting(0.0, "rendered: Gaussian blur sigma", unit="px", valid=NON_NEGATIVE)
-    occluder_at_s: float | None = setting(
-        None,
-        "rendered: time at which an occluder enters the line of sight to a corner",
-        key="occluder_at",
-        unit="s",
-        valid=NON_NEGATIVE,
-    )
-    antialiasing: Antialiasing = setting(
-        Antialiasing.MSAA,
-        "rendered: 4x multisampling (accurate), 2x2 supersampling (faster, coarser on axis-aligned edges), none",
-    )
-
-
-@dataclass(frozen=True)
-class JointLimitsConfig(Section):
-    """Joint-limit avoidance (arms), a secondary task summed with the others before projection:
-    q̇ = q̇_main + P·(g_twist + g_joint + g_limits)."""
-
-    TABLE = "joint_limits"
-    task: JointLimitTask = setting(
-        None, "iterative (Marey & Chaumette 2010, bands) or gradient (Liegeois)", required=True
-    )
-    rho: float = setting(0.1, "activation band, fraction of each joint's range", valid=Range(0.0, 0.5))
-    rho1: float = setting(0.3, "iterative: critical band, fraction of the activation band", valid=Range(0.0, 1.0))
-    lambda_tune: float = setting(0.7, "iterative: push-back speed factor", valid=Range(0.0, 1.0, high_included=True))
-    recovery_gain: float = setting(
-        1.0, "iterative: pull-back gain beyond the critical band", unit="1/s", valid=POSITIVE
-    )
-    pivot_floor: float = setting(1e-2, "iterative: P_ii below this means the joint is not free", valid=Range(0.0, 1.0))
-    max_correction: float | None = setting(
-        None, "iterative: clip on each gain before projection", unit="rad/s", valid=POSITIVE
-    )
-    gain: float = setting(1.0, "gradient: g = -gain * grad h", unit="rad/s", valid=POSITIVE)
-
-    def check(self) -> None:
-        # each key acts for one task only: a key of the other task would be accepted and ignored
-        iterative_only = ("rho1", "lambda_tune", "recovery_gain", "pivot_floor", "max_correction")
-        others = ("gain",) if self.task is JointLimitTask.ITERATIVE else iterative_only
-        for key in others:
-            if not self.is_default(key):
-                other = "gradient" if self.task is JointLimitTask.ITERATIVE else "iterative"
-                self.fail(key, f"only applies to task = {other!r}, not {self.task.value!r}")
-
-
 _ARM_ONLY = "only applies to arm plants (panda, ur5), not to free-camera"
 
 
@@ -305,107 +217,6 @@ def _check_pose(section: Section, key: str, pose: Vec6) -> None:
 # "runs" 1500 iterations without moving), above 1 s the loop is no longer a servo.
 DT_RANGE_S = Range(1e-4, 1.0, low_included=True, high_included=True)
 _JOINT_SPEED_DEFAULT = 30.0  # rad/s: compared with, to refuse the key on the free camera
-
-
-_SIZES = {
-    ObstacleShape.SPHERE: "[radius]",
-    ObstacleShape.BOX: "[hx, hy, hz]",
-    ObstacleShape.CAPSULE: "[radius, half_length]",
-}
-
-
-@dataclass(frozen=True)
-class ObstacleConfig(Section):
-    """One obstacle (arms): a MuJoCo geom in the world, static or translating at a constant velocity."""
-
-    TABLE = "obstacles"
-    shape: ObstacleShape = setting(None, "geom type: sphere, box or capsule (axis along its z)", required=True)
-    size: tuple[float, ...] = setting(
-        None, "sphere [radius], box [hx, hy, hz] half-sizes, capsule [radius, half_length]", unit="m", required=True
-    )
-    pose: Vec6 = setting(None, "pose in the world frame at t = 0", unit="m, deg", required=True)
-    velocity: tuple[float, ...] | None = setting(
-        None, "moving obstacle: constant translation velocity in the world frame (3 numbers)", unit="m/s"
-    )
-
-    def check(self) -> None:
-        expected = len(_SIZES[self.shape].split(","))
-        if len(self.size) != expected or min(self.size) <= 0:
-            self.fail(
-                "size",
-                f"of a {self.shape.value} must be {expected} positive numbers {_SIZES[self.shape]} [m], "
-                f"got {list(self.size)}",
-            )
-        if self.velocity is not None and len(self.velocity) != 3:
-            self.fail("velocity", f"must be 3 numbers (vx, vy, vz) [m/s], got {list(self.velocity)}")
-
-
-@dataclass(frozen=True)
-class ObstacleAvoidanceConfig(Section):
-    """Obstacle avoidance (arms), a secondary task summed with the others before projection: every robot
-    link and the camera kept farther than d_safe from every [[obstacles]] entry, never closer than d_critical."""
-
-    TABLE = "obstacle_avoidance"
-    d_safe: float = setting(0.08, "activation distance: the task acts below it", unit="m", valid=POSITIVE)
-    d_critical: float = setting(0.03, "the distance never to cross; 0 < d_critical < d_safe", unit="m", valid=POSITIVE)
-    lambda_tune: float = setting(0.7, "push-back speed factor", valid=Range(0.0, 1.0, high_included=True))
-    recovery_gain: float = setting(1.0, "pull-back gain below d_critical", unit="1/s", valid=POSITIVE)
-    pivot_floor: float = setting(
-        1e-2, "a pair whose escape direction P passes less than this is not free", valid=Range(0.0, 1.0)
-    )
-
-    def check(self) -> None:
-        if not self.d_critical < self.d_safe:
-            self.fail("d_critical", f"must be < d_safe, got d_critical = {self.d_critical}, d_safe = {self.d_safe}")
-
-
-@dataclass(frozen=True)
-class OccluderConfig(Section):
-    """An occluder (arms, rendered features): a dark disc placed in the world at time ``at``, static from then
-    on or translating at ``velocity`` (a hand or a tool passing between the camera and the target). It
-    collides with nothing."""
-
-    TABLE = "occluder"
-    pose: Vec6 = setting(
-        None,
-        "the disc's centre and orientation in the world frame (its face normal is its z axis)",
-        unit="m, deg",
-        required=True,
-    )
-    radius: float = setting(None, "disc radius", unit="m", valid=POSITIVE, required=True)
-    at_s: float = setting(0.0, "time at which it enters the scene", key="at", unit="s", valid=NON_NEGATIVE)
-    velocity: tuple[float, ...] | None = setting(
-        None, "a moving disc: constant translation velocity in the world frame from `at` on (3 numbers)", unit="m/s"
-    )
-
-    def check(self) -> None:
-        if self.velocity is not None and len(self.velocity) != 3:
-            self.fail("velocity", f"must be 3 numbers (vx, vy, vz) [m/s], got {list(self.velocity)}")
-
-
-@dataclass(frozen=True)
-class OcclusionAvoidanceConfig(Section):
-    """Occlusion avoidance (arms, rendered), a secondary task summed with the others before projection: the
-    occluder's image kept farther than margin_safe from every feature, never closer than margin_critical."""
-
-    TABLE = "occlusion_avoidance"
-    margin_safe: float = setting(40.0, "activation margin: the task acts below it", unit="px", valid=POSITIVE)
-    margin_critical: float = setting(
-        15.0, "the margin never to cross; 0 < margin_critical < margin_safe", unit="px", valid=POSITIVE
-    )
-    lambda_tune: float = setting(0.7, "push-back speed factor", valid=Range(0.0, 1.0, high_included=True))
-    recovery_gain: float = setting(1.0, "push-back gain below margin_critical", unit="1/s", valid=POSITIVE)
-    pivot_floor: float = setting(
-        1e-2, "a margin whose escape direction P passes less than this is not free", valid=Range(0.0, 1.0)
-    )
-
-    def check(self) -> None:
-        if not self.margin_critical < self.margin_safe:
-            self.fail(
-                "margin_critical",
-                f"must be < margin_safe, got margin_critical = {self.margin_critical}, "
-                f"margin_safe = {self.margin_safe}",
-            )
 
 
 @dataclass(frozen=True)

@@ -14,7 +14,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from vsredund.config import ControllerConfig, GainSchedule, Law, Projector, Switch
-from vsredund.kernel import loop
+from vsredund.kernel import codes, loop
 from vsredund.kernel.jit import NUMBA_AVAILABLE, warn_fallback
 from vsredund.trajectory import Trajectory, column_names
 from vsredund.vision.features import DepthMode
@@ -22,18 +22,22 @@ from vsredund.vision.features import DepthMode
 if TYPE_CHECKING:
     from vsredund.config import Scenario
 
-_LAW = {Law.CLASSIC: loop.LAW_CLASSIC, Law.NORM: loop.LAW_NORM, Law.BLEND: loop.LAW_BLEND}
+_LAW = {Law.CLASSIC: codes.LAW_CLASSIC, Law.NORM: codes.LAW_NORM, Law.BLEND: codes.LAW_BLEND}
 _PROJECTOR = {
-    Projector.CLASSIC: loop.PROJ_CLASSIC,
-    Projector.NORM: loop.PROJ_NORM,
-    Projector.SWITCHED: loop.PROJ_SWITCHED,
+    Projector.CLASSIC: codes.PROJ_CLASSIC,
+    Projector.NORM: codes.PROJ_NORM,
+    Projector.SWITCHED: codes.PROJ_SWITCHED,
 }
 _SCHEDULE = {
-    GainSchedule.CONSTANT: loop.GAIN_CONSTANT,
-    GainSchedule.ERROR_NORM: loop.GAIN_ERROR_NORM,
-    GainSchedule.BETA: loop.GAIN_BETA,
+    GainSchedule.CONSTANT: codes.GAIN_CONSTANT,
+    GainSchedule.ERROR_NORM: codes.GAIN_ERROR_NORM,
+    GainSchedule.BETA: codes.GAIN_BETA,
 }
-_DEPTH = {DepthMode.CURRENT: loop.DEPTH_CURRENT, DepthMode.DESIRED: loop.DEPTH_DESIRED, DepthMode.MEAN: loop.DEPTH_MEAN}
+_DEPTH = {
+    DepthMode.CURRENT: codes.DEPTH_CURRENT,
+    DepthMode.DESIRED: codes.DEPTH_DESIRED,
+    DepthMode.MEAN: codes.DEPTH_MEAN,
+}
 
 
 @dataclass(frozen=True)
@@ -94,14 +98,14 @@ def run_free_camera_compiled(run: FreeCameraRun) -> Trajectory:
         Z_last,
     )
     stop_reason = None
-    if outcome == loop.TARGET_LOST:
+    if outcome == codes.TARGET_LOST:
         # the message of sim/free_camera.FreeCamera.measure and vision/features.project_points
         stop_reason = (
             f"target lost (target point behind or on the camera plane (depths {Z_last} m)) at iteration {rows}"
         )
-    elif outcome == loop.NON_FINITE:
+    elif outcome == codes.NON_FINITE:
         stop_reason = f"non-finite command at iteration {rows - 1}"
-    elif outcome == loop.DIVERGED:
+    elif outcome == codes.DIVERGED:
         stop_reason = f"diverged at iteration {rows - 1} (‖e‖ = {data[rows - 1, 2]:.3g})"
     events = []
     if fallback_count:  # the wording of servo.ServoLoop.run
@@ -117,7 +121,7 @@ def run_free_camera_compiled(run: FreeCameraRun) -> Trajectory:
         dt_s=run.dt_s,
         s_star=run.s_star,
         has_secondary=has_g,
-        converged=outcome == loop.CONVERGED,
+        converged=outcome == codes.CONVERGED,
         stop_reason=stop_reason,
         events=events,
     )
