@@ -33,22 +33,19 @@ from vsredund.record.rerun.paths import (
     EVENTS,
     GAIN,
     IMAGE,
-    IMAGE_PLANE_DISTANCE_M,
     IMAGE_TRAJECTORY,
     JOINT_POSITION,
     JOINT_VELOCITY,
     JPEG_QUALITY,
     LINK_FLUSH_INTERVAL_S,
-    ROBOT,
     SCENARIO_INFO,
     SWITCH_WEIGHT,
-    TARGET,
     VELOCITY_MAIN,
     VELOCITY_SECONDARY,
     VELOCITY_TOTAL,
-    WORLD,
 )
 from vsredund.record.rerun.sinks import open_stream
+from vsredund.record.rerun.static import log_robot_meshes, log_scene
 from vsredund.spatial import inverse
 from vsredund.trajectory import TWIST, Trajectory
 from vsredund.vision.camera import PinholeCamera
@@ -192,73 +189,15 @@ class RerunObserver:
         self._link_count = 0
         self._last_link_flush = time.perf_counter()
         self._started = True
-        self._log_static(info, camera)
-
-    def _log_static(self, info: PlantInfo, camera: PinholeCamera) -> None:
-        rec, colors = self.rec, self._point_colors
-        up = rr.ViewCoordinates.RIGHT_HAND_Z_UP if self.is_arm else rr.ViewCoordinates.RIGHT_HAND_Y_DOWN
-        rec.log(WORLD, up, static=True)
-        if self.is_arm:  # the free camera's world is the target frame: no transform to draw
-            T = info.T_world_target
-            rec.log(TARGET, rr.Transform3D(translation=T[:3, 3], mat3x3=T[:3, :3]), static=True)
-        corners = info.corners_target_m
-        square = np.vstack([corners, corners[:1]])
-        rec.log(TARGET, rr.LineStrips3D([square], colors=[(20, 20, 20)], radii=[0.002]), static=True)
-        rec.log(
-            IMAGE,
-            rr.Pinhole(
-                image_from_camera=camera.K,
-                resolution=[camera.width_px, camera.height_px],
-                camera_xyz=rr.ViewCoordinates.RDF,
-                image_plane_distance=IMAGE_PLANE_DISTANCE_M,
-            ),
-            static=True,
-        )
-        rec.log(CURRENT, rr.Points2D.from_fields(colors=colors, radii=[3.0]), static=True)
-        rec.log(DETECTED, rr.Points2D.from_fields(colors=[(255, 0, 255)], radii=[2.0]), static=True)
-
-        rec.log(ERROR, rr.SeriesLines(names=[f"e{i}" for i in range(2 * self.n_points)]), static=True)
-        rec.log(ERROR_NORM, rr.SeriesLines(names=["‖e‖"], colors=[(0, 0, 0)]), static=True)
-        rec.log(SWITCH_WEIGHT, rr.SeriesLines(names=["λ̄"], colors=[(214, 39, 40)]), static=True)
-        rec.log(GAIN, rr.SeriesLines(names=["λ"], colors=[(31, 119, 180)]), static=True)
-        for path, prefix in ((VELOCITY_TOTAL, ""), (VELOCITY_MAIN, "main "), (VELOCITY_SECONDARY, "sec ")):
-            rec.log(path, rr.SeriesLines(names=[prefix + c for c in TWIST], colors=list(COLORS)), static=True)
-        if info.joints is not None:
-            names = list(info.joints.names)
-            rec.log(JOINT_POSITION, rr.SeriesLines(names=names), static=True)
-            rec.log(JOINT_VELOCITY, rr.SeriesLines(names=[f"{j} q̇" for j in names]), static=True)
+        log_scene(self.rec, info, camera, self._point_colors, is_arm=self.is_arm)
         if self._links is not None:
-            self._log_robot_meshes(self._links)
+            self._link_names, self._link_paths = log_robot_meshes(self.rec, self._links)
+            self._link_buf = np.zeros((self._flush_rows, len(self._link_names), 4, 4))
 
     def _log_desired(self, s_star: NDArray[np.float64]) -> None:
         desired = s_star.reshape(-1, 2) * self._f_px + self._c_px
         labels = [f"{p + 1}*" for p in range(self.n_points)]
         self.rec.log(DESIRED, rr.Points2D(desired, colors=self._point_colors, radii=[4.0], labels=labels), static=True)
-
-    def _log_robot_meshes(self, links: LinkGeometry) -> None:
-        count: dict[str, int] = {}
-        for mesh in links.meshes():
-            link_path = f"{ROBOT}/{rr.escape_entity_path_part(mesh.link)}"
-            if mesh.link not in count:
-                count[mesh.link] = 0
-                self._link_names.append(mesh.link)
-                self._link_paths.append(link_path)
-            path = f"{link_path}/mesh_{count[mesh.link]}"
-            count[mesh.link] += 1
-            T = mesh.T_link_mesh
-            self.rec.log(path, rr.Transform3D(translation=T[:3, 3], mat3x3=T[:3, :3]), static=True)
-            vertices, faces = mesh.vertices.astype(np.float32), mesh.faces.astype(np.uint32)
-            self.rec.log(
-                path,
-                rr.Mesh3D(
-                    vertex_positions=vertices,
-                    triangle_indices=faces,
-                    vertex_normals=_vertex_normals(vertices, faces),  # without normals Rerun draws meshes unlit
-                    albedo_factor=mesh.rgb,
-                ),
-                static=True,
-            )
-        self._link_buf = np.zeros((self._flush_rows, len(self._link_names), 4, 4))
 
     # -- per iteration --------------------------------------------------------------------------------
 
@@ -398,17 +337,6 @@ def _count(index: dict[str, int], prefix: str) -> int:
     while f"{prefix}{n}" in index:
         n += 1
     return n
-
-
-def _vertex_normals(vertices: NDArray[np.float32], faces: NDArray[np.uint32]) -> NDArray[np.float32]:
-    """Area-weighted unit vertex normals (smooth shading) of a triangle mesh; zero for unused vertices."""
-    a, b, c = (vertices[faces[:, i]] for i in range(3))
-    face_normals = np.cross(b - a, c - a)  # length = 2 × area: larger triangles weigh more
-    normals = np.zeros_like(vertices)
-    for i in range(3):
-        np.add.at(normals, faces[:, i], face_normals)
-    length = np.linalg.norm(normals, axis=1, keepdims=True)
-    return np.divide(normals, length, out=np.zeros_like(normals), where=length > 0)
 
 
 def _jpeg_encoder(quality: int) -> Callable[[NDArray[np.uint8]], bytes]:
