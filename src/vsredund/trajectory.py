@@ -23,7 +23,16 @@ if TYPE_CHECKING:
     from vsredund.metrics import RowSummary
     from vsredund.servo import Iteration
 
-__all__ = ["CHUNK_ROWS", "OCCLUSION_MARGIN", "TWIST", "RowSink", "Trajectory", "TrajectoryRecorder", "column_names"]
+__all__ = [
+    "CHUNK_ROWS",
+    "CONTROL_SCALARS",
+    "OCCLUSION_MARGIN",
+    "TWIST",
+    "RowSink",
+    "Trajectory",
+    "TrajectoryRecorder",
+    "column_names",
+]
 
 CHUNK_ROWS = 1024  # rows per chunk: ~0.5 MB for an arm's 60-odd columns, one write per 40 s of servoing
 
@@ -218,9 +227,8 @@ class TrajectoryRecorder:
         return np.zeros((0, len(self.columns))) if self._last is None else self._last[None, :]
 
 
-_SCALARS = (
-    "iteration",
-    "time",
+# the scalars a control step logs, in column order (the compiled kernel returns them in this order too)
+CONTROL_SCALARS = (
     "error_norm",
     "switch_weight",
     "law_weight",
@@ -230,8 +238,8 @@ _SCALARS = (
     "secondary_ratio",
     "secondary_fraction",
     "g_norm",
-    "saturation_scale",
 )
+_SCALARS = ("iteration", "time", *CONTROL_SCALARS, "saturation_scale")
 
 
 def _secondary_ratio(qdot_secondary: NDArray[np.float64], g: NDArray[np.float64] | None) -> float:

@@ -16,7 +16,7 @@ from numpy.typing import ArrayLike, NDArray
 from vsredund.config import ControllerConfig, GainSchedule, Law, Projector, Switch
 from vsredund.kernel import codes, loop
 from vsredund.kernel.jit import NUMBA_AVAILABLE, warn_fallback
-from vsredund.trajectory import Trajectory, column_names
+from vsredund.trajectory import CONTROL_SCALARS, Trajectory, column_names
 from vsredund.vision.features import DepthMode
 
 if TYPE_CHECKING:
@@ -195,18 +195,7 @@ def compiled_control_law(
         qdot_sec,
         scalars,
     )
-    names = (
-        "error_norm",
-        "switch_weight",
-        "law_weight",
-        "projector_weight",
-        "gain",
-        "fallback",
-        "secondary_ratio",
-        "secondary_fraction",
-        "g_norm",
-    )
-    return qdot_main + qdot_sec, qdot_main, qdot_sec, dict(zip(names, scalars.tolist(), strict=True))
+    return qdot_main + qdot_sec, qdot_main, qdot_sec, dict(zip(CONTROL_SCALARS, scalars.tolist(), strict=True))
 
 
 def unsupported(scenario: Scenario) -> str | None:
