@@ -9,13 +9,14 @@ name to the message. The same declarations generate the README's format table (:
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import types
 import typing
-from collections.abc import Mapping
+from collections.abc import Callable, Collection, Iterable, Mapping
 from dataclasses import dataclass, field
 from enum import Enum
-from typing import Any, ClassVar, NamedTuple
+from typing import Any, ClassVar, NamedTuple, TypeVar
 
 from vsredund.errors import ScenarioError
 
@@ -104,19 +105,57 @@ def internal(default: Any = None) -> Any:
     return field(default=default, compare=False, metadata={"internal": True})
 
 
-def _settings(cls: Any) -> list[dataclasses.Field[Any]]:
-    return [f for f in dataclasses.fields(cls) if not f.metadata.get("internal")]
+_T = TypeVar("_T")
 
 
-_HINTS: dict[type, dict[str, Any]] = {}
+def _per_class(fn: Callable[[Any], _T]) -> Callable[[Any], _T]:
+    """Memoise a function of a section class: what it derives from the declarations never changes."""
+    cache: dict[type, _T] = {}
+
+    def cached(cls: Any) -> _T:
+        value = cache.get(cls)
+        if value is None:
+            value = cache[cls] = fn(cls)
+        return value
+
+    return functools.update_wrapper(cached, fn)
 
 
+@_per_class
+def _settings(cls: type) -> tuple[dataclasses.Field[Any], ...]:
+    """The key fields of a section class, computed once per class (a sweep builds thousands of sections)."""
+    return tuple(f for f in dataclasses.fields(cls) if not f.metadata.get("internal"))
+
+
+@_per_class
 def _hints(cls: type) -> dict[str, Any]:
     """The resolved annotations of a section class, computed once per class."""
-    hints = _HINTS.get(cls)
-    if hints is None:
-        hints = _HINTS[cls] = typing.get_type_hints(cls)
-    return hints
+    return typing.get_type_hints(cls)
+
+
+@_per_class
+def _defaults(cls: type) -> dict[str, Any]:
+    """{field name: declared default} of a section class (fields without a plain default are left out)."""
+    return {f.name: f.default for f in _settings(cls) if f.default is not dataclasses.MISSING}
+
+
+class _Slot(NamedTuple):
+    """How one key of a section class is checked, resolved once per class: the per-value work is a call."""
+
+    name: str  # the field's name
+    key: str  # its TOML name
+    where: str  # how messages name the key ("[controller] gain")
+    coerce: Callable[[str, Any], Any]  # (where, value) -> the value as the annotation wants it
+    range: Range | None
+
+
+@_per_class
+def _slots(cls: type[Section]) -> tuple[_Slot, ...]:
+    hints = _hints(cls)
+    return tuple(
+        _Slot(f.name, toml_key(f), cls.where(toml_key(f)), _coercer(hints[f.name]), f.metadata.get("range"))
+        for f in _settings(cls)
+    )
 
 
 def _strip_optional(tp: Any) -> tuple[Any, bool]:
@@ -158,55 +197,92 @@ def type_text(tp: Any) -> str:
     return text
 
 
-def _coerce(where: str, tp: Any, value: Any) -> Any:
-    """The value as the annotation wants it (enum member, float, tuple), or a ConfigError naming `where`."""
-    tp, optional = _strip_optional(tp)
-    if value is None:
-        if optional:
-            return None
-        raise ConfigError(f"{where} must be {type_text(tp)}, got None")
+@functools.cache
+def _coercer(tp: Any) -> Callable[[str, Any], Any]:
+    """The function that turns a value into what annotation `tp` wants (enum member, float, tuple) or raises a
+    ConfigError naming `where`; chosen once per annotation, so checking a value does no type introspection."""
+    inner, optional = _strip_optional(tp)
+    convert = _converter(inner)
+    expected = type_text(inner)
+
+    def coerce(where: str, value: Any) -> Any:
+        if value is None:
+            if optional:
+                return None
+            raise ConfigError(f"{where} must be {expected}, got None")
+        return convert(where, value)
+
+    return coerce
+
+
+def _converter(tp: Any) -> Callable[[str, Any], Any]:
+    """The converter of a non-None value for the (non-optional) annotation `tp`."""
     if isinstance(tp, type) and issubclass(tp, Enum):
-        try:
-            return tp(value)
-        except ValueError:
-            choices = ", ".join(repr(m.value) for m in tp)
-            raise ConfigError(f"{where} = {value!r} is not one of {choices}") from None
-    if tp is str:
-        if not isinstance(value, str):
-            raise ConfigError(f"{where} must be a string, got {value!r}")
-        return value
-    if tp is bool:
-        if not isinstance(value, bool):
-            raise ConfigError(f"{where} must be true or false, got {value!r}")
-        return value
-    if tp is int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise ConfigError(f"{where} must be an integer, got {value!r}")
-        return value
-    if tp is float:
-        if not _finite_number(value):
-            raise ConfigError(f"{where} must be a finite number, got {value!r}")
-        return float(value)
-    if tp == tuple[str, ...]:
-        if not isinstance(value, list | tuple) or not all(isinstance(v, str) for v in value):
-            raise ConfigError(f"{where} must be a list of strings, got {_short(value)}")
-        return tuple(value)
+        return functools.partial(_to_enum, tp)
+    simple = {str: _to_str, bool: _to_bool, int: _to_int, float: _to_float, tuple[str, ...]: _to_strings}
+    if tp in simple:
+        return simple[tp]
     if typing.get_origin(tp) is tuple and _section_items(tp) is not None:
-        return _coerce_sections(where, _section_items(tp), value)
+        return functools.partial(_coerce_sections, _section_items(tp))
     if typing.get_origin(tp) is tuple:
-        six = tp == Vec6
-        ok = isinstance(value, list | tuple) and all(_finite_number(v) for v in value)
-        if not ok or len(value) == 0 or (six and len(value) != 6):
-            what = "a list of 6 finite numbers" if six else "a non-empty list of finite numbers"
-            raise ConfigError(f"{where} must be {what}, got {_short(value)}")
-        return tuple(float(v) for v in value)
+        return functools.partial(_to_numbers, tp == Vec6)
     if isinstance(tp, type) and issubclass(tp, Section):
-        if isinstance(value, tp):
-            return value
-        if isinstance(value, Mapping):
-            return tp.from_mapping(value)
-        raise ConfigError(f"{where} must be a table, got {_short(value)}")
-    raise TypeError(f"unsupported config type {tp!r} for {where}")  # a declaration bug, not user input
+        return functools.partial(_to_section, tp)
+    raise TypeError(f"unsupported config type {tp!r}")  # a declaration bug, not user input
+
+
+def _to_enum(tp: type[Enum], where: str, value: Any) -> Any:
+    try:
+        return tp(value)
+    except ValueError:
+        choices = ", ".join(repr(m.value) for m in tp)
+        raise ConfigError(f"{where} = {value!r} is not one of {choices}") from None
+
+
+def _to_str(where: str, value: Any) -> str:
+    if not isinstance(value, str):
+        raise ConfigError(f"{where} must be a string, got {value!r}")
+    return value
+
+
+def _to_bool(where: str, value: Any) -> bool:
+    if not isinstance(value, bool):
+        raise ConfigError(f"{where} must be true or false, got {value!r}")
+    return value
+
+
+def _to_int(where: str, value: Any) -> int:
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise ConfigError(f"{where} must be an integer, got {value!r}")
+    return value
+
+
+def _to_float(where: str, value: Any) -> float:
+    if not _finite_number(value):
+        raise ConfigError(f"{where} must be a finite number, got {value!r}")
+    return float(value)
+
+
+def _to_strings(where: str, value: Any) -> tuple[str, ...]:
+    if not isinstance(value, list | tuple) or not all(isinstance(v, str) for v in value):
+        raise ConfigError(f"{where} must be a list of strings, got {_short(value)}")
+    return tuple(value)
+
+
+def _to_numbers(six: bool, where: str, value: Any) -> tuple[float, ...]:
+    ok = isinstance(value, list | tuple) and all(_finite_number(v) for v in value)
+    if not ok or len(value) == 0 or (six and len(value) != 6):
+        what = "a list of 6 finite numbers" if six else "a non-empty list of finite numbers"
+        raise ConfigError(f"{where} must be {what}, got {_short(value)}")
+    return tuple(float(v) for v in value)
+
+
+def _to_section(tp: type[Section], where: str, value: Any) -> Any:
+    if isinstance(value, tp):
+        return value
+    if isinstance(value, Mapping):
+        return tp.from_mapping(value)
+    raise ConfigError(f"{where} must be a table, got {_short(value)}")
 
 
 def _section_items(tp: Any) -> Any:
@@ -217,7 +293,7 @@ def _section_items(tp: Any) -> Any:
     return None
 
 
-def _coerce_sections(where: str, item: Any, value: Any) -> tuple[Any, ...]:
+def _coerce_sections(item: Any, where: str, value: Any) -> tuple[Any, ...]:
     """An array of tables as a tuple of validated sections; each error names the entry (``[[obstacles]] #2``)."""
     if not isinstance(value, list | tuple):
         raise ConfigError(f"{where} must be an array of tables ([[{item.TABLE}]] entries), got {_short(value)}")
@@ -257,21 +333,21 @@ class Section:
     RENAMED: ClassVar[Mapping[str, str]] = {}
 
     def __post_init__(self) -> None:
-        hints = _hints(type(self))
-        for f in _settings(self):
-            value = getattr(self, f.name)
-            coerced = _coerce(self.where(toml_key(f)), hints[f.name], value)
-            rng: Range | None = f.metadata.get("range")
-            if rng is not None and coerced is not None and not rng.accepts(coerced):
-                raise ConfigError(f"{self.where(toml_key(f))} must {_must(rng, toml_key(f))}, got {coerced!r}")
-            if coerced is not value:
-                object.__setattr__(self, f.name, coerced)
+        for slot in _slots(type(self)):
+            self._set(slot, getattr(self, slot.name))
         self.check()
+
+    def _set(self, slot: _Slot, value: Any) -> None:
+        """Store `value` in the slot's field as its annotation wants it, after checking its type and range."""
+        coerced = slot.coerce(slot.where, value)
+        rng = slot.range
+        if rng is not None and coerced is not None and not rng.accepts(coerced):
+            raise ConfigError(f"{slot.where} must {_must(rng, slot.key)}, got {coerced!r}")
+        object.__setattr__(self, slot.name, coerced)
 
     def is_default(self, name: str) -> bool:
         """Whether field `name` still has its declared default (for keys that only act in some cases)."""
-        f = next(f for f in _settings(self) if f.name == name)
-        return bool(getattr(self, name) == f.default)
+        return bool(getattr(self, name) == _defaults(type(self)).get(name, dataclasses.MISSING))
 
     def check(self) -> None:
         """Cross-field rules of the section (override); raise ConfigError via :meth:`fail`."""
@@ -286,26 +362,47 @@ class Section:
     @classmethod
     def from_mapping(cls, values: Mapping[str, Any], **internal_fields: Any) -> Any:
         """Build from a {toml key: value} table; unknown keys are refused, naming the known ones."""
-        by_key = {toml_key(f): f.name for f in _settings(cls)}
-        unknown = [k for k in values if k not in by_key]
+        by_key = cls._field_names(values)
+        for f in _settings(cls):
+            if f.metadata.get("required") and toml_key(f) not in values:
+                raise ConfigError(f"{cls.where(toml_key(f))} is required ({f.metadata['doc']})")
+        return cls(**{by_key[k]: v for k, v in values.items()}, **internal_fields)
+
+    def with_keys(self, changes: Mapping[str, Any]) -> Any:
+        """A validated copy with some keys (TOML names) set; unknown keys are refused as by
+        :meth:`from_mapping`. The fields not named keep their (already validated) values, so only the changed
+        ones are converted again, then the section's cross-field rules run."""
+        by_key = self._known(changes)
+        copy = object.__new__(type(self))  # frozen: the fields not named cannot have changed since they were checked
+        copy.__dict__.update(self.__dict__)
+        for key, value in changes.items():
+            copy._set(by_key[key], value)
+        copy.check()
+        return copy
+
+    @classmethod
+    def _field_names(cls, keys: Iterable[str]) -> dict[str, str]:
+        """{toml key: field name} of the section, after refusing any key it does not have."""
+        return {key: slot.name for key, slot in cls._known(keys).items()}
+
+    @classmethod
+    def _known(cls, keys: Iterable[str]) -> dict[str, _Slot]:
+        """{toml key: slot} of the section, after refusing any of `keys` it does not have."""
+        by_key = {slot.key: slot for slot in _slots(cls)}
+        unknown = [k for k in keys if k not in by_key]
         renamed = [k for k in unknown if k in cls.RENAMED]
         if renamed:
             raise ConfigError(f"{cls.where(renamed[0])} was renamed: use {cls.RENAMED[renamed[0]]}")
         if unknown:
             known = ", ".join(by_key)
             raise ConfigError(f"{cls.where(unknown[0])}: unknown key (known keys: {known})")
-        required = [f for f in _settings(cls) if f.metadata.get("required")]
-        for f in required:
-            if toml_key(f) not in values:
-                raise ConfigError(f"{cls.where(toml_key(f))} is required ({f.metadata['doc']})")
-        return cls(**{by_key[k]: v for k, v in values.items()}, **internal_fields)
+        return by_key
 
-    def to_mapping(self) -> dict[str, Any]:
-        """{toml key: value} with enums as their strings and tuples as lists: the resolved config as data."""
-        out: dict[str, Any] = {}
-        for f in _settings(self):
-            out[toml_key(f)] = _plain(getattr(self, f.name))
-        return out
+    def to_mapping(self, keys: Collection[str] | None = None) -> dict[str, Any]:
+        """{toml key: value} with enums as their strings and tuples as lists: the resolved config as data
+        (only `keys`, when given)."""
+        slots = _slots(type(self))
+        return {s.key: _plain(getattr(self, s.name)) for s in slots if keys is None or s.key in keys}
 
 
 def _plain(value: Any) -> Any:

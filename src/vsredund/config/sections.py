@@ -217,6 +217,8 @@ def _check_pose(section: Section, key: str, pose: Vec6) -> None:
 # "runs" 1500 iterations without moving), above 1 s the loop is no longer a servo.
 DT_RANGE_S = Range(1e-4, 1.0, low_included=True, high_included=True)
 _JOINT_SPEED_DEFAULT = 30.0  # rad/s: compared with, to refuse the key on the free camera
+# what a free-camera scenario's arm-only tables must equal (built once: check() runs on every copy)
+_ROBOT_DEFAULT, _VISION_DEFAULT = RobotConfig(), VisionConfig()
 
 
 @dataclass(frozen=True)
@@ -273,8 +275,8 @@ class Scenario(Section):
     def check(self) -> None:
         if not self.plant.is_arm:
             for table, section, default in (
-                ("robot", self.robot, RobotConfig()),
-                ("vision", self.vision, VisionConfig()),
+                ("robot", self.robot, _ROBOT_DEFAULT),
+                ("vision", self.vision, _VISION_DEFAULT),
             ):
                 if section != default:
                     raise ConfigError(f"[{table}] {_ARM_ONLY}")
@@ -361,16 +363,20 @@ class Scenario(Section):
     def with_(self, overrides: Mapping[str, Any] | None = None, **tables: Any) -> Scenario:
         """A validated copy with some keys changed, by TOML names: ``with_(controller={"gain": 0.8}, dt=0.02)``
         or dotted keys ``with_({"controller.gain": 0.8})``; ``joint_limits=None`` removes a table."""
-        data = self.to_mapping()
+        # Only the tables named are rebuilt (a sweep plans thousands of variants); a table's keys are merged
+        # into the table in the order given, then the whole is checked as a file would be.
+        changes: dict[str, Any] = {}
         for dotted, value in {**(overrides or {}), **tables}.items():
             head, _, key = dotted.partition(".")
-            if key:
-                table = data.get(head)
-                if not isinstance(table, dict):
-                    table = data[head] = {} if table is None else table
-                table[key] = value
-            elif isinstance(value, Mapping) and isinstance(data.get(head), dict):
-                data[head] = {**data[head], **value}
-            else:
-                data[head] = value
-        return Scenario.from_mapping(data, path=self.path)
+            if not key and not isinstance(value, Mapping):
+                changes[head] = value  # a top-level key, a whole array of tables, or None to remove a table
+                continue
+            keys = {key: value} if key else dict(value)
+            current = changes[head] if head in changes else getattr(self, head, None)  # tables: key = field name
+            if isinstance(current, Section):
+                changes[head] = current.with_keys(keys)
+            elif isinstance(current, Mapping):
+                changes[head] = {**current, **keys}
+            else:  # an absent optional table (or not a table: refused when the copy is checked)
+                changes[head] = keys
+        return self.with_keys(changes)
