@@ -16,7 +16,7 @@ from typing import Any
 
 from vsredund.config import Scenario, load_scenario
 
-__all__ = ["LIBRARIES", "provenance"]
+__all__ = ["LIBRARIES", "provenance", "versions"]
 
 # (what metrics.json calls it, the distributions that provide it, first installed one wins)
 LIBRARIES = (
@@ -56,8 +56,9 @@ def provenance(scenario: Scenario) -> dict[str, Any]:
         sha256, as_in_file = _source(resolved, stat.st_mtime_ns, stat.st_size)
         # a scenario varied in code (Scenario.with_) keeps its file's path, but the file no longer says it all
         source = {"path": str(resolved), "sha256": sha256, "modified_in_code": as_in_file != scenario}
-    return {
-        "source": source,
-        "config": scenario.to_mapping(),
-        "versions": {name: _version(dists) for name, dists in LIBRARIES},
-    }
+    return {"source": source, "config": scenario.to_mapping(), "versions": versions()}
+
+
+def versions() -> dict[str, str | None]:
+    """The installed versions of vsredund and of the libraries that can shape a run (None: not installed)."""
+    return {name: _version(dists) for name, dists in LIBRARIES}

@@ -127,6 +127,19 @@ def run_free_camera_compiled(run: FreeCameraRun) -> Trajectory:
     )
 
 
+def load_compiled() -> None:
+    """Load the free-camera kernel's machine code now (from numba's cache, or compile it once), by a
+    one-iteration run of a square seen head-on: a sweep worker does it while the plan is being made, so its
+    first real run does not wait for it."""
+    from vsredund.vision.features import project_points, square_corners
+
+    corners = square_corners(0.1)
+    T_cam_target = np.eye(4)
+    T_cam_target[2, 3] = 0.5
+    s_star, Z_star = project_points(T_cam_target, corners)
+    run_free_camera_compiled(FreeCameraRun(T_cam_target, corners, s_star, Z_star, max_iterations=1))
+
+
 def run_free_camera_numpy(run: FreeCameraRun) -> Trajectory:
     """The same run through the numpy reference: ServoLoop on a FreeCamera."""
     from vsredund.control.controller import RedundancyController

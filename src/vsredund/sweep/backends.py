@@ -16,7 +16,7 @@ from typing import Any, Protocol
 
 from vsredund.config import Scenario
 from vsredund.errors import VsredundError
-from vsredund.sweep.engine import Runner
+from vsredund.sweep.engine import Runner, prepare_worker
 from vsredund.sweep.worker import Outcome, failed, run_batch
 
 __all__ = ["Backend", "DaskBackend", "LocalBackend", "batches_of"]
@@ -35,7 +35,14 @@ _ONE_THREAD = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "LP
 
 
 class Backend(Protocol):
+    def start(self, runner: Runner) -> None:
+        """Begin what takes time before the first run (worker processes, a connection): called before the
+        sweep's plan is made, so the two overlap."""
+
     def run(self, items: Sequence[Item], runner: Runner) -> Iterator[list[Outcome]]: ...
+
+    def close(self) -> None:
+        """Release the workers or the connection (after the last run, or on an error or an interrupt)."""
 
 
 def batches_of(items: Sequence[Item], workers: int) -> list[list[Item]]:
@@ -44,33 +51,51 @@ def batches_of(items: Sequence[Item], workers: int) -> list[list[Item]]:
 
 
 class LocalBackend:
-    """`workers` processes that live for the whole sweep (started with spawn: no state inherited by fork)."""
+    """`workers` processes that live for the whole sweep (started with spawn: no state inherited by fork).
+    Each runs :func:`prepare_worker` once when it starts, i.e. while the parent is still making the plan."""
 
     def __init__(self, workers: int) -> None:
         if workers < 1:
             raise VsredundError(f"--workers must be >= 1, got {workers}")
         self.workers = workers
+        self._pool: ProcessPoolExecutor | None = None
 
-    def run(self, items: Sequence[Item], runner: Runner) -> Iterator[list[Outcome]]:
+    def start(self, runner: Runner) -> None:
         # one worker is one core: a BLAS thread pool per worker would oversubscribe the machine
         for name in _ONE_THREAD:
             os.environ.setdefault(name, "1")
+        self._pool = self._new_pool(runner)
+        for _ in range(self.workers):  # a task per worker makes the pool start every process now
+            self._pool.submit(os.getpid)
+
+    def _new_pool(self, runner: Runner) -> ProcessPoolExecutor:
+        context = multiprocessing.get_context("spawn")
+        return ProcessPoolExecutor(self.workers, mp_context=context, initializer=prepare_worker, initargs=(runner,))
+
+    def run(self, items: Sequence[Item], runner: Runner) -> Iterator[list[Outcome]]:
         pending = dict(enumerate(batches_of(items, self.workers)))
         for _attempt in range(1 + POOL_RESTARTS):
             if not pending:
                 return
-            context = multiprocessing.get_context("spawn")
-            with ProcessPoolExecutor(self.workers, mp_context=context) as pool:
-                futures = {pool.submit(run_batch, batch, runner): index for index, batch in pending.items()}
-                try:
-                    for future in as_completed(futures):
-                        outcomes = future.result()
-                        del pending[futures[future]]
-                        yield outcomes
-                except BrokenProcessPool:  # a worker died (killed, out of memory): restart the pool
-                    continue
+            if self._pool is None:
+                self.start(runner)
+            assert self._pool is not None
+            futures = {self._pool.submit(run_batch, batch, runner): index for index, batch in pending.items()}
+            try:
+                for future in as_completed(futures):
+                    outcomes = future.result()
+                    del pending[futures[future]]
+                    yield outcomes
+            except BrokenProcessPool:  # a worker died (killed, out of memory): restart the pool
+                self.close()
+                continue
         for batch in pending.values():
             yield [failed(run_id, f"worker process died {1 + POOL_RESTARTS} times") for run_id, _ in batch]
+
+    def close(self) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+            self._pool = None
 
 
 class DaskBackend:
@@ -81,25 +106,38 @@ class DaskBackend:
     def __init__(self, address: str, connect_timeout_s: float = 10.0) -> None:
         self.address = address
         self.connect_timeout_s = connect_timeout_s
+        self._client: Any = None
 
-    def run(self, items: Sequence[Item], runner: Runner) -> Iterator[list[Outcome]]:
+    def start(self, runner: Runner) -> None:
+        """Connect now: an unreachable scheduler is refused before the plan is made."""
         try:
-            from distributed import Client, as_completed
+            from distributed import Client
         except ImportError:
             raise VsredundError("--scheduler needs Dask distributed: pip install -e '.[distributed]'") from None
         try:
-            client = Client(self.address, timeout=self.connect_timeout_s)
+            self._client = Client(self.address, timeout=self.connect_timeout_s)
         except (OSError, TimeoutError) as exc:
             raise VsredundError(f"cannot connect to the Dask scheduler at {self.address}: {exc}") from None
-        with client:
-            threads = max(1, sum(client.nthreads().values()))
-            batches = batches_of(items, threads)
-            futures: dict[Any, list[Item]] = {
-                client.submit(run_batch, batch, runner, pure=False, retries=DASK_RETRIES): batch for batch in batches
-            }
-            for future in as_completed(futures):
-                try:
-                    yield future.result()
-                except Exception as exc:  # e.g. KilledWorker: the task's workers died too often
-                    message = f"dask: {type(exc).__name__}: {exc}"
-                    yield [failed(run_id, message) for run_id, _ in futures[future]]
+
+    def run(self, items: Sequence[Item], runner: Runner) -> Iterator[list[Outcome]]:
+        from distributed import as_completed
+
+        if self._client is None:
+            self.start(runner)
+        client = self._client
+        threads = max(1, sum(client.nthreads().values()))
+        batches = batches_of(items, threads)
+        futures: dict[Any, list[Item]] = {
+            client.submit(run_batch, batch, runner, pure=False, retries=DASK_RETRIES): batch for batch in batches
+        }
+        for future in as_completed(futures):
+            try:
+                yield future.result()
+            except Exception as exc:  # e.g. KilledWorker: the task's workers died too often
+                message = f"dask: {type(exc).__name__}: {exc}"
+                yield [failed(run_id, message) for run_id, _ in futures[future]]
+
+    def close(self) -> None:
+        if self._client is not None:
+            self._client.close()
+            self._client = None

@@ -2,23 +2,50 @@
 
 from __future__ import annotations
 
+import importlib.util
 from collections.abc import Callable
 
 from vsredund.api import Result, run
 from vsredund.config import Scenario
+from vsredund.metrics import compute_metrics
 
-__all__ = ["ENGINES", "Runner", "run_compiled", "select_engine"]
+__all__ = ["ENGINES", "NO_NUMBA", "Runner", "numba_installed", "prepare_worker", "run_compiled", "select_engine"]
 
 ENGINES = ("numpy", "compiled")
 Runner = Callable[[Scenario], Result]
+NO_NUMBA = "vsredund sweep: numba is not installed (pip install 'vsredund[compiled]'): the runs use the numpy reference"
 
 
 def run_compiled(scenario: Scenario) -> Result:
     """One scenario through the numba kernel where it covers it (free camera, the paper's switch, no
-    plug-ins), else the numpy reference, silently: a sweep's arm runs need no notice each."""
-    from vsredund.kernel import unsupported
+    plug-ins), else the numpy reference, silently: a sweep's arm runs need no notice each.
 
-    return run(scenario, engine="compiled" if unsupported(scenario) is None else "numpy")
+    The Result has no provenance: a sweep records its spec, base and versions once, in results.parquet's
+    metadata, and building the provenance of every run would cost as much as a sixth of a compiled run."""
+    from vsredund.kernel import free_camera_run, run_free_camera_compiled, unsupported
+
+    if unsupported(scenario) is not None:
+        return run(scenario)
+    trajectory = run_free_camera_compiled(free_camera_run(scenario))
+    return Result(scenario, trajectory, compute_metrics(trajectory))
+
+
+def prepare_worker(runner: Runner) -> None:
+    """What a worker process does once, before its first run (while the parent makes the plan): import what
+    the runner needs and, for the compiled engine, load the kernel's machine code (~0.5 s together)."""
+    if runner is run_compiled:
+        from vsredund.kernel import load_compiled
+
+        load_compiled()
+
+
+def numba_installed() -> bool:
+    """Whether numba can be imported, without importing it: the sweep's parent process never runs the kernel
+    (its workers do), so it need not pay numba's import (~0.4 s)."""
+    try:
+        return importlib.util.find_spec("numba") is not None
+    except (ImportError, ValueError):  # hidden from the import system (sys.modules["numba"] = None)
+        return False
 
 
 def select_engine(requested: str | None) -> tuple[str, Runner, str | None]:
@@ -30,9 +57,6 @@ def select_engine(requested: str | None) -> tuple[str, Runner, str | None]:
         raise ValueError(f"unknown engine {requested!r} (engines: {', '.join(ENGINES)})")
     if requested == "numpy":
         return "numpy", run, None
-    from vsredund.kernel import NUMBA_AVAILABLE
-    from vsredund.kernel.jit import FALLBACK_MESSAGE
-
-    if not NUMBA_AVAILABLE:
-        return "numpy", run, FALLBACK_MESSAGE
+    if not numba_installed():
+        return "numpy", run, NO_NUMBA
     return "compiled", run_compiled, None

@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 from typing import TextIO
 
+from vsredund.provenance import versions
 from vsredund.sweep.backends import Backend
 from vsredund.sweep.engine import Runner
 from vsredund.sweep.results import PartWriter, compact_parts, read_outcomes, write_results
@@ -29,6 +30,16 @@ def run_sweep(
     """Run what is not done yet and return the path of results.parquet; messages and progress go to `log`
     (default: stderr)."""
     log = log or sys.stderr
+    backend.start(runner)  # the workers start (import, load the kernel) while the plan is made
+    try:
+        return _run(spec, out_dir, backend, runner, engine, progress, log)
+    finally:
+        backend.close()
+
+
+def _run(
+    spec: SweepSpec, out_dir: Path, backend: Backend, runner: Runner, engine: str, progress: bool, log: TextIO
+) -> Path:
     plan = plan_runs(spec)  # raises before anything runs if any variant is refused
     distinct = {run.run_id: run.scenario for run in plan}
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -65,6 +76,7 @@ def run_sweep(
         "engine": engine,
         "grid_columns": grid_columns(spec, plan),
         "random_columns": list(spec.random),
+        "versions": versions(),  # of this process's installation (the runs carry no provenance each)
     }
     if failures:
         print(f"vsredund sweep: {failures} of {len(distinct)} runs raised (status 'error')", file=log)

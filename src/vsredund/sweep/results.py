@@ -61,19 +61,22 @@ def _write_atomically(table: pa.Table, path: Path) -> None:
 
 
 class PartWriter:
-    """Buffers outcomes and writes a part file every `flush_rows` outcomes or `flush_s` seconds."""
+    """Buffers outcomes and writes a part file once `flush_rows` outcomes are waiting (but at most every
+    `min_interval_s`: a compiled sweep finishes hundreds of runs a second, and each file costs milliseconds),
+    and at least every `flush_s` seconds."""
 
-    def __init__(self, out_dir: Path, flush_rows: int = 64, flush_s: float = 2.0) -> None:
+    def __init__(self, out_dir: Path, flush_rows: int = 64, flush_s: float = 2.0, min_interval_s: float = 0.25) -> None:
         self.parts = out_dir / PARTS_DIR
         self.parts.mkdir(parents=True, exist_ok=True)
-        self.flush_rows, self.flush_s = flush_rows, flush_s
+        self.flush_rows, self.flush_s, self.min_interval_s = flush_rows, flush_s, min_interval_s
         self._buffer: list[Outcome] = []
         self._last = time.monotonic()
         self._count = 0
 
     def add(self, outcomes: Iterable[Outcome]) -> None:
         self._buffer.extend(outcomes)
-        if len(self._buffer) >= self.flush_rows or time.monotonic() - self._last >= self.flush_s:
+        elapsed = time.monotonic() - self._last
+        if (len(self._buffer) >= self.flush_rows and elapsed >= self.min_interval_s) or elapsed >= self.flush_s:
             self.flush()
 
     def flush(self) -> None:

@@ -71,7 +71,14 @@ class PlannedRun:
 
 
 def run_id_of(scenario: Scenario) -> str:
-    canonical = json.dumps(scenario.to_mapping(), sort_keys=True, separators=(",", ":"), allow_nan=False)
+    return _digest(_canonical(scenario.to_mapping()))
+
+
+def _canonical(value: Any) -> str:
+    return json.dumps(value, sort_keys=True, separators=(",", ":"), allow_nan=False)
+
+
+def _digest(canonical: str) -> str:
     return hashlib.sha256(canonical.encode("utf-8")).hexdigest()[:16]
 
 
@@ -151,6 +158,9 @@ def plan_runs(spec: SweepSpec) -> list[PlannedRun]:
         key: dist.draw(key_generator(spec.seed, key), spec.runs, _lookup(base_mapping, key))
         for key, dist in spec.random.items()
     }
+    # the canonical JSON of a config is {"key":value,...} with sorted keys: the base's tables are serialised
+    # once, and each variant serialises only the tables it changes (the same bytes as _canonical of the whole)
+    base_items = {key: f"{_canonical(key)}:{_canonical(value)}" for key, value in base_mapping.items()}
     planned = []
     for cell_index, cell in enumerate(spec.cells()):
         for draw in range(spec.runs):
@@ -160,7 +170,11 @@ def plan_runs(spec: SweepSpec) -> list[PlannedRun]:
             except ScenarioError as exc:
                 where = ", ".join(f"{k} = {v!r}" for k, v in overrides.items())
                 raise fail(f"the variant ({where}) is refused: {exc}") from None
-            resolved = scenario.to_mapping()
+            # with_ keeps the tables it was not given as they are: only the overridden ones are read again
+            changed = scenario.to_mapping({key.partition(".")[0] for key in overrides})
+            resolved = {**base_mapping, **changed}
+            items = {**base_items, **{key: f"{_canonical(key)}:{_canonical(value)}" for key, value in changed.items()}}
+            run_id = _digest("{" + ",".join(items[key] for key in sorted(items)) + "}")
             params: dict[str, Any] = {}
             for key, value in cell.items():
                 for column in _columns(key, value):
@@ -168,7 +182,7 @@ def plan_runs(spec: SweepSpec) -> list[PlannedRun]:
             for key, values in drawn.items():
                 params[key] = _lookup(resolved, key)
                 params.update({f"{key}.{name}": extra for name, extra in values[draw][1].items()})
-            planned.append(PlannedRun(run_id_of(scenario), cell_index, draw, params, scenario))
+            planned.append(PlannedRun(run_id, cell_index, draw, params, scenario))
     return planned
 
 
