@@ -20,7 +20,13 @@ if any(os.environ.get(var) != "1" for var in _PINNED):
 
 import argparse
 
-from vsredund.bench.engines import bench_engines, bench_sweep, cached_process_times, print_engine_ratios
+from vsredund.bench.engines import (
+    bench_engines,
+    bench_sweep,
+    cached_process_times,
+    print_engine_ratios,
+    print_sweep_ratios,
+)
 from vsredund.bench.loops import (
     bench_arm_kinematic,
     bench_arm_reuse,
@@ -45,9 +51,11 @@ def main(argv: list[str] | None = None) -> int:
     if NUMBA_AVAILABLE:
         engines.update(cached_process_times())
     engines.update(bench_sweep(engine="compiled" if NUMBA_AVAILABLE else "numpy"))
-    print("engines: CPU time of one core, best of single runs; sweeps: wall time")
+    print("engines: CPU time of one core, best of single runs; sweeps: wall time of one sweep each")
     _print(engines)
     print_engine_ratios(engines)
+    visp = next((seconds for label, seconds in engines.items() if label.startswith("ViSP")), None)
+    print_sweep_ratios(engines, None if visp is None else 1.0 / visp)
     print(f"load average at end: {_load()}")
     if not args.engines_only:
         print()

@@ -49,37 +49,62 @@ runs = {runs}
 """
 
 
-def bench_sweep(sizes: tuple[int, ...] = (200, 1000), engine: str = "compiled") -> dict[str, float]:
-    """`vsredund sweep SPEC --workers 1 --engine compiled` on free-camera specs of `sizes` runs, each in a fresh
-    process as a user runs it: wall seconds end to end (start-up, planning, the worker process, Parquet), and
-    the marginal seconds per run between the smallest and the largest spec (what a run costs once the
-    fixed start-up is paid)."""
-    import resource
+def bench_sweep(sizes: tuple[int, ...] = (1000, 5000), engine: str = "compiled") -> dict[str, float]:
+    """`vsredund sweep SPEC --engine compiled` on free-camera specs, each in a fresh process as a user runs it
+    (start-up, planning, the worker processes, Parquet): wall seconds end to end.
 
-    def children_cpu_s() -> float:  # CPU of the finished sweep processes and their (reaped) worker processes
-        usage = resource.getrusage(resource.RUSAGE_CHILDREN)
-        return usage.ru_utime + usage.ru_stime
-
+    - ``--workers 1`` with the whole process tree pinned to one core (the parent, its planning and its worker
+      share it: the fair comparison with ViSP's serial runs), at every size; the marginal seconds per run
+      between the smallest and the largest size are what a run costs once the fixed start-up is paid.
+    - the largest size with ``--workers 1`` and with ``--workers 2``, not pinned: the parallel efficiency
+      rate(2) / (2·rate(1)) on this machine's cores (2 here: the parent shares them with the workers).
+    """
     out: dict[str, float] = {}
-    walls, cpus = [], []
     with tempfile.TemporaryDirectory() as tmp:
-        for runs in sizes:
+
+        def sweep(runs: int, workers: int, pinned: bool) -> float:
             spec = Path(tmp) / f"spec{runs}.toml"
             spec.write_text(SWEEP_SPEC.format(runs=runs), encoding="utf-8")
-            command = [sys.executable, "-m", "vsredund.cli", "sweep", str(spec), "--out", str(Path(tmp) / f"out{runs}")]
-            command += ["--workers", "1", "--engine", engine, "--no-progress"]
-            t0, c0 = time.perf_counter(), children_cpu_s()
-            subprocess.run(command, check=True, capture_output=True)
-            walls.append(time.perf_counter() - t0)
-            cpus.append(children_cpu_s() - c0)
-            out[f"sweep ({engine}, --workers 1): {runs} free-camera runs, wall end to end"] = walls[-1]
-            out[f"sweep ({engine}, --workers 1): {runs} free-camera runs, CPU end to end"] = cpus[-1]
-    if len(sizes) > 1:
-        span = sizes[-1] - sizes[0]
-        label = f"sweep ({engine}, --workers 1): marginal"
-        out[f"{label} wall per run ({sizes[0]} -> {sizes[-1]} runs)"] = (walls[-1] - walls[0]) / span
-        out[f"{label} CPU per run ({sizes[0]} -> {sizes[-1]} runs)"] = (cpus[-1] - cpus[0]) / span
+            folder = Path(tmp) / f"out{runs}-{workers}-{pinned}"
+            command = [sys.executable, "-m", "vsredund.cli", "sweep", str(spec), "--out", str(folder)]
+            command += ["--workers", str(workers), "--engine", engine, "--no-progress"]
+            t0 = time.perf_counter()
+            subprocess.run(command, check=True, capture_output=True, preexec_fn=_one_core if pinned else None)
+            return time.perf_counter() - t0
+
+        one_core = [sweep(runs, 1, pinned=True) for runs in sizes]
+        for runs, wall in zip(sizes, one_core, strict=True):
+            out[f"sweep ({engine}, --workers 1, one core): {runs} runs, wall end to end"] = wall
+        if len(sizes) > 1:
+            label = f"sweep ({engine}, --workers 1, one core): marginal wall per run ({sizes[0]} -> {sizes[-1]} runs)"
+            out[label] = (one_core[-1] - one_core[0]) / (sizes[-1] - sizes[0])
+        if (os.cpu_count() or 1) >= 2:
+            for workers in (1, 2):
+                out[f"sweep ({engine}, --workers {workers}): {sizes[-1]} runs, wall end to end"] = sweep(
+                    sizes[-1], workers, pinned=False
+                )
     return out
+
+
+def _one_core() -> None:
+    """preexec_fn: the child and everything it starts run on one CPU (the first this process may use)."""
+    os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
+
+
+def print_sweep_ratios(results: dict[str, float], visp_runs_per_s: float | None) -> None:
+    """Runs per second of every sweep figure, against ViSP's serial runs per second, and the efficiency."""
+    rates: dict[str, float] = {}
+    for label, seconds in results.items():
+        if not label.startswith("sweep"):
+            continue
+        runs = 1 if "marginal" in label else int(label.split(": ")[1].split()[0])
+        rates[label] = runs / seconds
+        versus = f"  = {rates[label] / visp_runs_per_s:.2f} x ViSP's serial runs/s" if visp_runs_per_s else ""
+        print(f"{label}: {rates[label]:7.1f} runs/s{versus}")
+    one = next((r for k, r in rates.items() if "--workers 1)" in k), None)
+    two = next((r for k, r in rates.items() if "--workers 2)" in k), None)
+    if one and two:
+        print(f"sweep parallel efficiency, 2 workers: {two / (2.0 * one):.0%} (rate(2) / (2 rate(1)))")
 
 
 def _visp_run(name: str) -> tuple[int, float] | None:
@@ -141,11 +166,3 @@ def print_engine_ratios(results: dict[str, float]) -> None:
         print(f"numpy / ViSP per iteration: {numpy_[1] / iterations / visp_it:.2f}")
         print(f"compiled / ViSP per iteration: {compiled[1] / iterations / visp_it:.3f}")
         print(f"compiled runs/s / ViSP runs/s: {visp[1] / compiled[1]:.2f}")
-    sweeps = {k: v for k, v in results.items() if k.startswith("sweep")}
-    for label, seconds in sweeps.items():
-        if "marginal" in label:
-            rate = 1.0 / seconds
-        else:
-            rate = int(label.split(": ")[1].split()[0]) / seconds
-        versus = f"  = {rate * visp[1]:.2f} x ViSP's serial runs/s" if visp else ""
-        print(f"{label}: {rate:7.1f} runs/s{versus}")
