@@ -100,3 +100,50 @@ def test_bad_inputs_are_refused_by_name(kwargs, message) -> None:
     args = {"d": np.array([0.02]), "A": A_OK, "P": np.eye(3), **kwargs}
     with pytest.raises(ValueError, match=message):
         ObstacleAvoidance(D_SAFE, D_CRIT).joint_velocity(ctx(**args))
+
+
+def visp_lambda(x: float) -> float:
+    """λ_l(x) from its definition: ViSP's sigmoid 1/(1 + exp(−12x + 6)) rescaled to 0 at x = 0 and 1 at x = 1."""
+
+    def sig(z: float) -> float:
+        return 1.0 / (1.0 + np.exp(-12.0 * z + 6.0))
+
+    return (sig(x) - sig(0.0)) / (sig(1.0) - sig(0.0))
+
+
+def test_pairs_entering_the_band_solve_the_blended_rows() -> None:
+    """Two coupled pairs between d_safe and the stop point (depths 0.2 and 0.3, w_i = 1.7·λ_l,i < 1): the gains
+    solve w_i·(M c)_i + (1 − w_i)·M_ii·c_i = t_i with t_i = 1.7·λ_l,i·0.1 (u_i = −0.1 m/s). c is read back
+    from g = Aᵀc (A has independent rows). Kills velocity_for 118 (w with 2 + λ_tune)."""
+    A = np.array([[1.0, 0.0, 0.0], [1.0, 1.0, 0.0]])
+    M = A @ A.T  # P = I
+    d = np.array([D_SAFE - 0.2 * (D_SAFE - D_CRIT), D_SAFE - 0.3 * (D_SAFE - D_CRIT)])
+    g = ObstacleAvoidance(D_SAFE, D_CRIT).joint_velocity(ctx(d, A, np.eye(3), qdot_main=np.array([-0.1, 0.0, 0.0])))
+    c = np.linalg.lstsq(A.T, g, rcond=None)[0]
+    np.testing.assert_allclose(A.T @ c, g, atol=1e-15)
+    lam = np.array([visp_lambda(0.2), visp_lambda(0.3)])
+    w, t = 1.7 * lam, 1.7 * lam * 0.1
+    assert np.all(w < 1.0)
+    np.testing.assert_allclose(w * (M @ c) + (1.0 - w) * np.diag(M) * c, t, rtol=1e-9)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"d_safe_m": 0.05, "d_critical_m": 0.05}, r"^0 < d_critical_m < d_safe_m < inf"),  # __post_init__ 7
+        ({"d_safe_m": np.inf, "d_critical_m": 0.05}, r"^0 < d_critical_m < d_safe_m < inf"),  # 8
+        ({"recovery_gain_per_s": 0.0}, r"^recovery_gain_per_s must be > 0, got 0\.0"),  # 19, 21
+        ({"pivot_floor": 0.0}, r"^pivot_floor must satisfy 0 < pivot_floor < 1"),  # 24
+    ],
+)
+def test_bad_parameters_are_refused_at_their_boundary(kwargs, message) -> None:
+    with pytest.raises(ValueError, match=message):
+        ObstacleAvoidance(**{"d_safe_m": D_SAFE, "d_critical_m": D_CRIT, **kwargs})
+
+
+def test_lambda_tune_one_is_allowed() -> None:
+    """0 < λ_tune ≤ 1: λ_tune = 1 (reverse the approach at full speed past the stop point) is valid (kills
+    __post_init__ 14); its stop point is where λ_l = 1/2, the middle of the band (the sigmoid's symmetry)."""
+    task = ObstacleAvoidance(D_SAFE, D_CRIT, lambda_tune=1.0)
+    assert task.stop_fraction == pytest.approx(0.5)
+    assert visp_lambda(0.5) == pytest.approx(0.5)
