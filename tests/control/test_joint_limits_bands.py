@@ -42,7 +42,7 @@ def test_band_occupancy_is_strict_at_the_thresholds() -> None:
 def test_band_occupancy_keeps_the_shape_of_q() -> None:
     # one configuration → n flags, a run → T×n (kills the ndim test accepting only one of the two)
     assert band_occupancy(np.array([4.0, 0.0]), Q_MIN, Q_MAX, 0.25).shape == (2,)
-    assert band_occupancy(np.zeros((3, 2)) + [4.0, 0.0], Q_MIN, Q_MAX, 0.25).shape == (3, 2)
+    assert band_occupancy(np.tile([4.0, 0.0], (3, 1)), Q_MIN, Q_MAX, 0.25).shape == (3, 2)
 
 
 @pytest.mark.parametrize("rho", [1e-9, 0.4999])
