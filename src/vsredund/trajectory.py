@@ -196,9 +196,7 @@ class TrajectoryRecorder:
             step.projector_weight,
             step.gain,
             float(step.degenerate),
-            _secondary_ratio(step.qdot_secondary, step.g),
-            _secondary_fraction(step.qdot_secondary, step.g),
-            0.0 if step.g is None else math.sqrt(step.g @ step.g),  # ‖g‖, = np.linalg.norm to the bit
+            *_secondary_measures(step.qdot_secondary, step.g),  # secondary_ratio, secondary_fraction, g_norm
             scale,
         )
         if it.twists is not None:
@@ -242,20 +240,21 @@ CONTROL_SCALARS = (
 _SCALARS = ("iteration", "time", *CONTROL_SCALARS, "saturation_scale")
 
 
-def _secondary_ratio(qdot_secondary: NDArray[np.float64], g: NDArray[np.float64] | None) -> float:
-    """‖P g‖ / ‖g‖: how much of the secondary motion survives the projector (0 without g)."""
+def _secondary_measures(
+    qdot_secondary: NDArray[np.float64], g: NDArray[np.float64] | None
+) -> tuple[float, float, float]:
+    """(secondary_ratio, secondary_fraction, g_norm) of one iteration, from three dot products (all 0 without g):
+
+    * ‖P g‖ / ‖g‖: how much of the secondary motion survives the projector;
+    * (P g)·g / ‖g‖²: the component of P g along g, as a fraction of g. For a symmetric P (P_e, P_‖e‖ and
+      their blend, eq 2, 9, 24) it is gᵀPg/gᵀg ∈ [0, 1], the share of g that is realised; it is 1 only when
+      g lies in the range of P;
+    * ‖g‖ (= np.linalg.norm(g) to the bit: both are the square root of the same dot product).
+    """
     if g is None:
-        return 0.0
-    g_norm = math.sqrt(g @ g)  # = np.linalg.norm(g) to the bit, without its generic dispatch
-    return math.sqrt(qdot_secondary @ qdot_secondary) / g_norm if g_norm > 0.0 else 0.0
-
-
-def _secondary_fraction(qdot_secondary: NDArray[np.float64], g: NDArray[np.float64] | None) -> float:
-    """(P g)·g / ‖g‖²: the component of P g along g, as a fraction of g (0 without g).
-
-    For a symmetric P (P_e, P_‖e‖ and their blend, eq 2, 9, 24) it is gᵀPg/gᵀg ∈ [0, 1], the share of g
-    that is realised; it is 1 only when g lies in the range of P. ``g_norm`` (‖g‖) is logged beside it."""
-    if g is None:
-        return 0.0
-    g_norm2 = float(g @ g)
-    return float(qdot_secondary @ g) / g_norm2 if g_norm2 > 0.0 else 0.0
+        return 0.0, 0.0, 0.0
+    g_norm2 = float(g.dot(g))  # ndarray.dot: the product of @, without matmul's dispatch on 6-vectors
+    if g_norm2 == 0.0:
+        return 0.0, 0.0, 0.0
+    g_norm = math.sqrt(g_norm2)
+    return math.sqrt(qdot_secondary.dot(qdot_secondary)) / g_norm, float(qdot_secondary.dot(g)) / g_norm2, g_norm

@@ -86,7 +86,7 @@ class RedundancyController:
         cfg = self.config
         n = J.shape[1]
 
-        error_norm = math.sqrt(e @ e)
+        error_norm = math.sqrt(e.dot(e))  # ndarray.dot: the same product as @, without matmul's dispatch
         weight = switch_weight(error_norm, cfg.e0, cfg.e1, cfg.switch)
         gain = scheduled_gain(cfg.gain_schedule, cfg.gain, error_norm, weight)
         law_weight = weight if self._law_weight is None else self._law_weight
@@ -100,7 +100,8 @@ class RedundancyController:
         # J⁺ (eq 2) as its SVD factors, only when the classical law or P_e takes part
         U_r, inv_sigma, Vt_r = pinv_factors(J) if (law_weight < 1.0 or projector_weight < 1.0) else _NO_FACTORS
 
-        qdot_classic = -gain * (Vt_r.T @ (inv_sigma * (U_r.T @ e))) if law_weight < 1.0 else None  # eq 2
+        # eq 2: −λ J⁺e = −λ V_r Σ_r⁻¹ U_rᵀ e, as vector–matrix products (eᵀU_r = (U_rᵀe)ᵀ)
+        qdot_classic = (e.dot(U_r) * inv_sigma).dot(Vt_r) * -gain if law_weight < 1.0 else None
         qdot_norm = norm_law_from(gain, e, Jt_e, denominator) if law_weight > 0.0 else None
         if qdot_norm is None:
             assert qdot_classic is not None

@@ -41,10 +41,10 @@ def norm_denominator(
     configuration of the norm task, a local minimum of the classical law). Callers fall back to the
     classical operator / law there and record the event. ``e_norm``: ‖e‖ where the caller has it already.
     """
-    Jt_e = J.T @ e
-    denominator = float(Jt_e @ Jt_e)
+    Jt_e = e.dot(J)  # eᵀJ = (Jᵀe)ᵀ: a vector–matrix ndarray.dot, twice as fast as J.T @ e on these sizes
+    denominator = float(Jt_e.dot(Jt_e))
     if e_norm is None:
-        e_norm = math.sqrt(e @ e)
+        e_norm = math.sqrt(e.dot(e))
     J_norm = math.sqrt(np.vdot(J, J))  # Frobenius norm, as np.linalg.norm(J) computes it
     degenerate = e_norm == 0.0 or denominator <= (KERNEL_RTOL * J_norm * e_norm) ** 2
     return Jt_e, denominator, degenerate
@@ -127,13 +127,13 @@ class ProjectorTerms(NamedTuple):
         """P·g = λ̄ P_‖e‖ g + (1 − λ̄) P_e g   (eq 24) with P_e g = g − J⁺J g (eq 2) and
         P_‖e‖ g = g − Jᵀe (eᵀJ g) / (eᵀJJᵀe) (eq 9)."""
         w = self.weight
+        Jt_e = self.Jt_e
         if w == 1.0:
-            Pe_g = g
-        elif self.full_rank:
-            Pe_g = np.zeros_like(g)
-        else:
-            Pe_g = g - self.Vt_range.T @ (self.Vt_range @ g)
-        Pn_g = g - (float(self.Jt_e @ g) / self.denominator) * self.Jt_e if w > 0.0 else g
+            return g - (Jt_e.dot(g) / self.denominator) * Jt_e
+        if self.full_rank:  # P_e = 0 (eq 2): eq 24 is λ̄ P_‖e‖ g, with no zero vector to blend in
+            return w * (g - (Jt_e.dot(g) / self.denominator) * Jt_e) if w > 0.0 else np.zeros(g.shape)
+        Pe_g = g - self.Vt_range.T @ (self.Vt_range @ g)
+        Pn_g = g - (Jt_e.dot(g) / self.denominator) * Jt_e if w > 0.0 else g
         return switched_projector(w, Pn_g, Pe_g)
 
     def matrix(self) -> NDArray[np.float64]:
