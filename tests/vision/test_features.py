@@ -89,6 +89,17 @@ def test_point_behind_camera_raises():
         project_points(_pose(np.array([0, 0, -0.5]), np.zeros(3)), square_corners(0.2))
 
 
+@pytest.mark.parametrize("entry", [(0, 3), (1, 3), (2, 3), (0, 0), (1, 1), (2, 2)])
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
+def test_non_finite_pose_raises(entry, bad):
+    # one non-finite entry of R or t makes some camera coordinate of some corner non-finite (or NaN through
+    # inf·0): no feature may come out of it, whichever axis it is on
+    T = _pose(np.array([0.0, 0.0, 0.5]), np.zeros(3))
+    T[entry] = bad
+    with pytest.raises(ValueError, match="depths"):
+        project_points(T, square_corners(0.2))
+
+
 @settings(max_examples=200, deadline=None)
 @given(arrays(np.float64, (3,), elements=st.floats(-3.0, 3.0)))
 def test_thetau_round_trip(thetau):

@@ -115,10 +115,9 @@ class RedundancyController:
         g = None
         if self.tasks:
             q_vec = np.zeros(n) if q is None else q
-            # the n×n P is formed only if a task reads ctx.projector (the iterative joint-limit scheme)
-            ctx = TaskContext(
-                q=q_vec, J_cam=J_cam, qdot_main=qdot_main, projection=terms, proximity=proximity, occlusion=occlusion
-            )
+            # the n×n P is formed only if a task reads ctx.projector (the iterative joint-limit scheme);
+            # positional, in the field order of TaskContext (q, J_cam, qdot_main, projection, proximity, occlusion)
+            ctx = TaskContext(q_vec, J_cam, qdot_main, terms, proximity, occlusion)
             g = combined_velocity(self.tasks, ctx)
         qdot_secondary = np.zeros(n) if g is None else terms.apply(g)
         # positional, in the field order of ControlStep (the loop builds one per iteration)

@@ -50,8 +50,9 @@ def project_points(
         y_cam = r10 * px + r11 * py + r12 * pz + ty
         z_cam = r20 * px + r21 * py + r22 * pz + tz
         depths.append(z_cam)
-        # `not z > bound` also catches a NaN depth
-        if not (z_cam > MIN_DEPTH_M and math.isfinite(x_cam) and math.isfinite(y_cam) and math.isfinite(z_cam)):
+        # `not z > bound` also catches a NaN depth; one isfinite on the sum catches any inf or NaN coordinate
+        # (a sum of finite ones overflows only beyond 1e308 m, a target lost as surely)
+        if not (z_cam > MIN_DEPTH_M and math.isfinite(x_cam + y_cam + z_cam)):
             in_front = False  # no division by a zero depth; the error lists every depth
             continue
         s += (x_cam / z_cam, y_cam / z_cam)
