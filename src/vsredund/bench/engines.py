@@ -3,6 +3,7 @@ throughput against ViSP's serial runs."""
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import shutil
 import subprocess
@@ -17,27 +18,64 @@ from vsredund.bench.timing import best_of, build_and_run, cpu_time
 VISP_DRIVER = Path(__file__).parents[1] / "bench_visp" / "driver.cpp"
 
 
+ENGINES = ("numpy reference", "compiled kernel", "ViSP C++")
+
+
+def _run_label(engine: str, name: str, iterations: int) -> str:
+    return f"{engine}: {name} whole run ({iterations} it.)"
+
+
+def _iteration_label(engine: str) -> str:
+    return f"{engine}: one iteration, marginal (T_n - T_1)/(n - 1)"
+
+
+def _fixed_label(engine: str) -> str:
+    return f"{engine}: fixed cost of a run, T_1 - one iteration"
+
+
 def bench_engines(name: str = "paper-case2b") -> dict[str, float]:
-    """One free-camera iteration and one whole run of `name`: numpy reference, compiled kernel, ViSP C++."""
+    """One whole run of `name` and one of its iterations through the numpy reference, the compiled kernel and
+    ViSP's C++ (vpServo + vpSimulatorCamera), on this process's CPU time (one core), best of rounds.
+
+    The whole run T_n (n iterations) is what a user pays: the numpy loop built from the scenario and run, the
+    kernel's arrays made and its trajectory assembled, ViSP's task and simulator set up. One iteration is the
+    marginal cost (T_n − T_1)/(n − 1), T_1 being the same run stopped after its first iteration
+    (max_iterations = 1): every fixed cost cancels, for each engine alike, without timing inside any of them.
+    The fixed cost of a run, T_1 − one iteration, is given too (ViSP's set-up, for one, is negligible).
+    """
     from vsredund.build import build_loop
     from vsredund.config import load_scenario, resolve_scenario
     from vsredund.kernel import NUMBA_AVAILABLE, free_camera_run, run_free_camera_compiled
 
     scenario = load_scenario(resolve_scenario(name))
     iterations = len(build_loop(scenario).run())
-    numpy_run = best_of(partial(build_and_run, scenario), 1, rounds=40, clock=cpu_time)
-    out = {f"numpy reference: {name} run ({iterations} it.)": numpy_run}
+    first = scenario.with_(max_iterations=1)
+    out: dict[str, float] = {}
+    # 100 rounds of ~20 ms: on a loaded machine an unperturbed run is rare, and the best of 40 still drifts ±5 %
+    run_s = best_of(partial(build_and_run, scenario), 1, rounds=100, clock=cpu_time)
+    first_s = best_of(partial(build_and_run, first), 10, rounds=40, clock=cpu_time)
+    _add_engine(out, ENGINES[0], name, iterations, run_s, first_s)
     if NUMBA_AVAILABLE:
         run = free_camera_run(scenario)
         t0 = time.perf_counter()
         run_free_camera_compiled(run)  # loads the cached machine code (or compiles it once)
         out["compiled kernel: first call in this process (cache load or compile)"] = time.perf_counter() - t0
-        compiled = partial(run_free_camera_compiled, run)
-        out[f"compiled kernel: {name} run"] = best_of(compiled, 5, rounds=40, clock=cpu_time)
+        run_s = best_of(partial(run_free_camera_compiled, run), 5, rounds=40, clock=cpu_time)
+        first_run = dataclasses.replace(run, max_iterations=1)
+        first_s = best_of(partial(run_free_camera_compiled, first_run), 50, rounds=40, clock=cpu_time)
+        _add_engine(out, ENGINES[1], name, iterations, run_s, first_s)
     visp = _visp_run(name)
     if visp is not None:
-        out[f"ViSP C++ (vpServo + vpSimulatorCamera): {name} run ({visp[0]} it.)"] = visp[1]
+        (visp_iterations, run_s), (_, first_s) = visp
+        _add_engine(out, ENGINES[2], name, visp_iterations, run_s, first_s)
     return out
+
+
+def _add_engine(out: dict[str, float], engine: str, name: str, iterations: int, run_s: float, first_s: float) -> None:
+    per_iteration = (run_s - first_s) / (iterations - 1)
+    out[_run_label(engine, name, iterations)] = run_s
+    out[_iteration_label(engine)] = per_iteration
+    out[_fixed_label(engine)] = first_s - per_iteration
 
 
 SWEEP_SPEC = """# free-camera starts in a ball around paper case 2b (python -m vsredund.bench)
@@ -82,9 +120,10 @@ def bench_sweep(sizes: tuple[int, ...] = (200, 1000), engine: str = "compiled") 
     return out
 
 
-def _visp_run(name: str) -> tuple[int, float] | None:
-    """(iterations, best seconds per run) of the C++ driver, built with g++ -O2 into a temporary folder;
-    None where pkg-config has no visp (libvisp-dev) or no g++."""
+def _visp_run(name: str) -> tuple[tuple[int, float], tuple[int, float]] | None:
+    """(iterations, best CPU seconds per run) of the C++ driver for the whole run and for the run stopped after
+    its first iteration, built with g++ -O2 into a temporary folder; None where pkg-config has no visp
+    (libvisp-dev) or no g++."""
     if name != "paper-case2b" or shutil.which("g++") is None or shutil.which("pkg-config") is None:
         return None
     flags = subprocess.run(["pkg-config", "--cflags", "--libs", "visp"], capture_output=True, text=True, check=False)
@@ -93,9 +132,16 @@ def _visp_run(name: str) -> tuple[int, float] | None:
     with tempfile.TemporaryDirectory() as tmp:
         exe = Path(tmp) / "visp_driver"
         subprocess.run(["g++", "-O2", "-o", str(exe), str(VISP_DRIVER), *flags.stdout.split()], check=True)
-        result = subprocess.run([str(exe), "300"], capture_output=True, text=True, check=True)
-    iterations, seconds, _ = result.stdout.split()
-    return int(iterations), float(seconds)
+        # the driver's clock ticks in microseconds: the ~10 µs one-iteration run is taken over many more runs
+        runs = [
+            subprocess.run([str(exe), *args], capture_output=True, text=True, check=True)
+            for args in (["300"], ["3000", "1"])
+        ]
+    results = []
+    for result in runs:
+        iterations, seconds, _ = result.stdout.split()
+        results.append((int(iterations), float(seconds)))
+    return results[0], results[1]
 
 
 def cached_process_times(name: str = "paper-case2b") -> dict[str, float]:
@@ -117,35 +163,38 @@ def cached_process_times(name: str = "paper-case2b") -> dict[str, float]:
     return out
 
 
-def print_engine_ratios(results: dict[str, float]) -> None:
-    def find(prefix: str) -> tuple[str, float] | None:
-        return next(((k, v) for k, v in results.items() if k.startswith(prefix) and " run" in k), None)
-
-    numpy_ = find("numpy reference")
-    compiled = find("compiled kernel: paper")
-    visp = find("ViSP")
-    iterations = int(numpy_[0].split("(")[1].split()[0]) if numpy_ else 0
+def print_engine_ratios(results: dict[str, float], goal_us: float = 50.0) -> None:
+    """The engines side by side (one iteration, one whole run, runs per second on one core), their ratios,
+    issue #12's goal for the numpy reference (≤ `goal_us` an iteration), and the sweeps' runs/s against ViSP."""
+    engines = {}  # engine -> (one iteration [s], whole run [s], iterations)
+    for engine in ENGINES:
+        run = next(((k, v) for k, v in results.items() if k.startswith(f"{engine}: ") and " whole run (" in k), None)
+        if run is not None:
+            iterations = int(run[0].rsplit("(", 1)[1].split()[0])
+            engines[engine] = (results[_iteration_label(engine)], run[1], iterations)
     print()
-    for label, entry, n_it in (
-        ("numpy reference", numpy_, iterations),
-        ("compiled kernel", compiled, iterations),
-        ("ViSP C++", visp, int(visp[0].split("(")[-1].split()[0]) if visp else 0),
+    print(f"{'':<16} {'one iteration':>14} {'whole run':>11} {'iterations':>10} {'runs/s, one core':>17}")
+    for engine, (per_it, run_s, iterations) in engines.items():
+        print(f"{engine:<16} {per_it * 1e6:11.2f} us {run_s * 1e3:8.3f} ms {iterations:10d} {1.0 / run_s:17.1f}")
+    numpy_, compiled, visp = (engines.get(engine) for engine in ENGINES)
+    for label, a, b in (
+        ("numpy / ViSP", numpy_, visp),
+        ("compiled / ViSP", compiled, visp),
+        ("compiled / numpy", compiled, numpy_),
     ):
-        if entry is not None:
-            per_it = entry[1] / n_it
-            print(f"{label:<16} {per_it * 1e6:8.2f} us/iteration  {1.0 / entry[1]:9.1f} runs/s on one core")
-    if numpy_ and compiled:
-        print(f"compiled / numpy per iteration: {compiled[1] / numpy_[1]:.3f}")
-    if visp and numpy_ and compiled:
-        visp_it = visp[1] / int(visp[0].split("(")[-1].split()[0])
-        print(f"numpy / ViSP per iteration: {numpy_[1] / iterations / visp_it:.2f}")
-        print(f"compiled / ViSP per iteration: {compiled[1] / iterations / visp_it:.3f}")
+        if a is not None and b is not None:
+            print(f"{label + ':':<17} {a[0] / b[0]:7.3f} per iteration, {a[1] / b[1]:7.3f} per whole run")
+    if compiled and visp:
         print(f"compiled runs/s / ViSP runs/s: {visp[1] / compiled[1]:.2f}")
+    if numpy_:
+        verdict = "met" if numpy_[0] * 1e6 <= goal_us else "NOT met"
+        print(f"goal: numpy reference <= {goal_us:g} us an iteration: {numpy_[0] * 1e6:.2f} us, {verdict}")
+    visp_run_s = None if visp is None else visp[1]  # ViSP's serial runs/s, for the sweeps below
     sweeps = {k: v for k, v in results.items() if k.startswith("sweep")}
     for label, seconds in sweeps.items():
         if "marginal" in label:
             rate = 1.0 / seconds
         else:
             rate = int(label.split(": ")[1].split()[0]) / seconds
-        versus = f"  = {rate * visp[1]:.2f} x ViSP's serial runs/s" if visp else ""
+        versus = f"  = {rate * visp_run_s:.2f} x ViSP's serial runs/s" if visp_run_s is not None else ""
         print(f"{label}: {rate:7.1f} runs/s{versus}")

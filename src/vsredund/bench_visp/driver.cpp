@@ -1,9 +1,10 @@
 // paper-case2b through ViSP's C++ for `python -m vsredund.bench`: vpServo (EYEINHAND_CAMERA, 4 vpFeaturePoint,
 // current interaction matrix, λ = 0.5), the large projection operator through secondaryTask(g, true) with
-// g = 10 cm/s along x, and vpSimulatorCamera at dt = 0.04 s; stop once ‖e‖ < 1e-4 or after 1500 iterations.
-// Prints: iterations, best CPU seconds per run over `runs` runs (std::clock: this process's CPU time, as the
-// Python side measures with time.process_time, so that a loaded machine's preemptions count for neither),
-// final ‖e‖.  Usage: driver [runs]
+// g = 10 cm/s along x, and vpSimulatorCamera at dt = 0.04 s; stop once ‖e‖ < 1e-4 or after `max_iterations`
+// (default 1500; 1 gives the fixed cost of a run: the set-up and one iteration, for the bench's marginal cost
+// of an iteration). Prints: iterations, best CPU seconds per run over `runs` runs (std::clock: this process's
+// CPU time, as the Python side measures with time.process_time, so that a loaded machine's preemptions count
+// for neither), final ‖e‖.  Usage: driver [runs] [max_iterations]
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
@@ -15,7 +16,7 @@
 #include <visp3/visual_features/vpFeaturePoint.h>
 #include <visp3/vs/vpServo.h>
 
-static int run_once(double *final_error) {
+static int run_once(int max_iterations, double *final_error) {
   const double a = 0.1;  // half side of the 0.2 m square, corners in vsredund's order
   vpPoint point[4] = {vpPoint(-a, -a, 0), vpPoint(a, -a, 0), vpPoint(a, a, 0), vpPoint(-a, a, 0)};
   const vpHomogeneousMatrix cdMo(0.0, 0.0, 0.5, 0, 0, 0);  // goal: target 0.5 m ahead
@@ -40,7 +41,7 @@ static int run_once(double *final_error) {
   vpColVector g(6, 0.0);
   g[0] = 0.1;
   int k = 0;
-  for (; k < 1500; k++) {
+  for (; k < max_iterations; k++) {
     cMo = robot.getPosition().inverse();
     for (int i = 0; i < 4; i++) {
       point[i].track(cMo);
@@ -49,19 +50,20 @@ static int run_once(double *final_error) {
     vpColVector v = task.computeControlLaw();
     v += task.secondaryTask(g, true);
     *final_error = task.getError().frobeniusNorm();
-    if (*final_error < 1e-4) break;
+    if (*final_error < 1e-4) return k + 1;  // converged at iteration k: nothing applied
     robot.setVelocity(vpRobot::CAMERA_FRAME, v);
   }
-  return k + 1;
+  return max_iterations;
 }
 
 int main(int argc, char **argv) {
   const int runs = argc > 1 ? std::atoi(argv[1]) : 200;
+  const int max_iterations = argc > 2 ? std::atoi(argv[2]) : 1500;
   double best = 1e30, final_error = 0.0;
   int iterations = 0;
   for (int r = 0; r < runs; r++) {
     const std::clock_t t0 = std::clock();
-    iterations = run_once(&final_error);
+    iterations = run_once(max_iterations, &final_error);
     const double dt = static_cast<double>(std::clock() - t0) / CLOCKS_PER_SEC;
     if (dt < best) best = dt;
   }
