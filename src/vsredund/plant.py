@@ -10,6 +10,7 @@ run cannot continue safely (target lost or behind the camera, a joint limit abou
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, NamedTuple, Protocol
@@ -128,13 +129,17 @@ def saturation_scale(
     twist_cam: NDArray[np.float64], max_linear_speed: float | None, max_angular_speed_rad: float | None
 ) -> float:
     """Factor in (0, 1] that brings ‖v‖ ≤ max_linear_speed and ‖ω‖ ≤ max_angular_speed, keeping the direction."""
+    # √(x·x) is what np.linalg.norm computes for a vector, to the bit, without its generic dispatch (the free
+    # camera calls this every iteration once a bound is configured)
     scale = 1.0
     if max_linear_speed is not None:
-        speed = float(np.linalg.norm(twist_cam[:3]))
+        v = twist_cam[:3]
+        speed = math.sqrt(v.dot(v))
         if speed > max_linear_speed:
             scale = max_linear_speed / speed
     if max_angular_speed_rad is not None:
-        speed = float(np.linalg.norm(twist_cam[3:]))
+        w = twist_cam[3:]
+        speed = math.sqrt(w.dot(w))
         if speed > max_angular_speed_rad:
             scale = min(scale, max_angular_speed_rad / speed)
     return scale
