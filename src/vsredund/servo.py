@@ -222,6 +222,7 @@ class ServoLoop:
         stop_reason: str | None = None
         converged = interrupted = False
         fallback_count, fallback_first = 0, -1
+        going_on = Outcome.CONTINUE  # an enum member costs a class look-up (~70 ns) at each read
         for k in range(self.max_iterations):
             if self._stop_request is not None:
                 interrupted = True
@@ -238,7 +239,7 @@ class ServoLoop:
             row = rec.record(it)
             for observer in self.observers:
                 observer.on_iteration(it, row)
-            if it.outcome is not Outcome.CONTINUE:
+            if it.outcome is not going_on:
                 converged = it.outcome is Outcome.CONVERGED
                 stop_reason = it.stop_reason
                 break

@@ -140,16 +140,19 @@ class TrajectoryRecorder:
         self._count = 0  # rows in the current chunk
         self._flushed = 0  # rows handed to the sink
         self._last: NDArray[np.float64] | None = None  # the last row handed to the sink
-        self._n_features = n_features
         self._has_joints = joints is not None
-        self._n_joints = 0 if joints is None else len(joints.names)
-        # Column indices resolved once, by name: the per-iteration writes use integers only.
+        n_joints = 0 if joints is None else len(joints.names)
+        # Column slices resolved once, by name: the per-iteration writes index with them only.
         # the scalars are the first columns, in the order of _SCALARS: one slice, no fancy indexing
         self._n_scalars = len(_SCALARS)
-        self._c_twist, self._c_main, self._c_sec = index["vx"], index["main_vx"], index["sec_vx"]
-        self._c_e, self._c_s = index["e0"], index["s0"]
-        self._c_q = index.get("q_1", 0)
-        self._c_qdot = index.get("qdot_1", 0)
+
+        def block(first: str, count: int) -> slice:
+            start = index.get(first, 0)  # no q_1 / qdot_1 without joints: that empty slice is never written
+            return slice(start, start + count)
+
+        self._twist, self._main, self._sec = block("vx", 6), block("main_vx", 6), block("sec_vx", 6)
+        self._e, self._s = block("e0", n_features), block("s0", n_features)
+        self._q, self._qdot = block("q_1", n_joints), block("qdot_1", n_joints)
         self._c_occlusion = index.get(OCCLUSION_MARGIN)
         if sink is not None:
             sink.start(self.columns)
@@ -200,18 +203,14 @@ class TrajectoryRecorder:
             scale,
         )
         if it.twists is not None:
-            total, main, secondary = it.twists
-            row[self._c_twist : self._c_twist + 6] = total
-            row[self._c_main : self._c_main + 6] = main
-            row[self._c_sec : self._c_sec + 6] = secondary
-        k = self._n_features
-        row[self._c_e : self._c_e + k] = it.error
-        row[self._c_s : self._c_s + k] = it.measurement.s
+            row[self._twist], row[self._main], row[self._sec] = it.twists  # total, main, secondary
+        row[self._e] = it.error
+        row[self._s] = it.measurement.s
         q = it.measurement.q
         if self._has_joints and q is not None:
-            row[self._c_q : self._c_q + self._n_joints] = q
+            row[self._q] = q
         if self._has_joints and it.applied is not None:
-            row[self._c_qdot : self._c_qdot + self._n_joints] = it.applied.qdot
+            row[self._qdot] = it.applied.qdot
         if self._c_occlusion is not None:
             occlusion = it.measurement.occlusion
             row[self._c_occlusion] = np.nan if occlusion is None else float(occlusion.distance_m.min())
