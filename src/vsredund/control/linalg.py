@@ -3,8 +3,18 @@ documented cut-off. Pure numpy."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import NDArray
+
+_lapack_thin_svd: np.ufunc | None
+try:  # the LAPACK gufunc behind np.linalg.svd(a, full_matrices=False): see thin_svd
+    from numpy.linalg import _umath_linalg
+
+    _lapack_thin_svd = _umath_linalg.svd_s
+except (ImportError, AttributeError):  # a numpy that moved it: thin_svd is np.linalg.svd itself
+    _lapack_thin_svd = None
 
 # Singular values below PINV_RCOND × σ_max are treated as zero. 1e-6 is ViSP's vpServo default
 # (vpServo::setPseudoInverseThreshold), so rank-deficient Jacobians are inverted as ViSP would.
@@ -37,6 +47,27 @@ def as_matrix(value: object, name: str, rows: int | None = None, cols: int | Non
     return arr
 
 
+def thin_svd(J: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """(U, σ, Vᵀ) = ``np.linalg.svd(J, full_matrices=False)`` for a real k×n matrix, bit for bit.
+
+    It calls the LAPACK gufunc np.linalg.svd calls, without np.linalg.svd's Python layer (array wrapping, dtype
+    dispatch and an ``np.errstate`` context): on the loop's 8×6 matrix that layer takes 4 µs of the call's 12
+    alone (timeit), and the free-camera iteration goes from ~44 µs to ~36 µs without it (paper-case2b, CPU
+    time, best of 150 runs: more than the 4 µs measured alone). The gufunc is private to numpy:
+    where it is missing this is np.linalg.svd. What the errstate context did is done here: when LAPACK fails
+    to converge (a NaN in J) the gufunc fills every output with NaN, with numpy's "invalid value" warning, and
+    this raises np.linalg.svd's LinAlgError; a J that LAPACK decomposes into NaNs without failing (an inf in
+    it) gives those NaNs, as np.linalg.svd does.
+    """
+    if _lapack_thin_svd is None:
+        U, sigma, Vt = np.linalg.svd(J, full_matrices=False)
+        return U, sigma, Vt
+    U, sigma, Vt = _lapack_thin_svd(J)
+    if sigma.shape[0] and math.isnan(sigma[0]) and math.isnan(Vt[0, 0]):  # the failure's all-NaN outputs
+        raise np.linalg.LinAlgError("SVD did not converge")
+    return U, sigma, Vt
+
+
 def pinv_factors(
     J: NDArray[np.float64], rcond: float = PINV_RCOND
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
@@ -46,7 +77,7 @@ def pinv_factors(
     The loop needs J⁺e and J⁺J·g, never J⁺ itself: with the factors both are three matrix–vector
     products, and P_e = I − J⁺J = I − V_r V_rᵀ (eq 2) is applied without forming it.
     """
-    U, sigma, Vt = np.linalg.svd(J, full_matrices=False)
+    U, sigma, Vt = thin_svd(J)
     values = sigma.tolist()
     cut = rcond * values[0] if values else 0.0
     if values and values[-1] > cut:  # full rank, the loop's usual case: nothing to cut
