@@ -7,7 +7,7 @@ import pytest
 
 from vsredund.control import ConstantJointVelocity, ControllerConfig, RedundancyController
 from vsredund.metrics import RowSummary
-from vsredund.trajectory import _secondary_fraction, _secondary_ratio, column_names
+from vsredund.trajectory import _secondary_measures, column_names
 
 
 def test_the_fraction_is_the_share_of_g_in_the_range_of_the_classic_projector():
@@ -18,9 +18,12 @@ def test_the_fraction_is_the_share_of_g_in_the_range_of_the_classic_projector():
     step = RedundancyController(ControllerConfig(projector="classic"), [ConstantJointVelocity(g)]).compute(
         np.array([0.1, 0.2, 0.3]), J
     )
-    assert _secondary_fraction(step.qdot_secondary, step.g) == pytest.approx(0.5, abs=1e-12)
-    assert _secondary_ratio(step.qdot_secondary, step.g) == pytest.approx(2**-0.5, abs=1e-12)
-    assert _secondary_fraction(step.qdot_secondary, None) == 0.0
+    ratio, fraction, g_norm = _secondary_measures(step.qdot_secondary, step.g)
+    assert fraction == pytest.approx(0.5, abs=1e-12)
+    assert ratio == pytest.approx(2**-0.5, abs=1e-12)
+    assert g_norm == pytest.approx(2**0.5, abs=1e-12)
+    assert _secondary_measures(step.qdot_secondary, None) == (0.0, 0.0, 0.0)
+    assert _secondary_measures(step.qdot_secondary, np.zeros(6)) == (0.0, 0.0, 0.0)  # g = 0: nothing to share
 
 
 def _rows(fractions: list[float], g_norms: list[float]) -> tuple[list[str], np.ndarray]:
