@@ -128,7 +128,7 @@ class ProjectorTerms(NamedTuple):
         P_‖e‖ g = g − Jᵀe (eᵀJ g) / (eᵀJJᵀe) (eq 9)."""
         w = self.weight
         Jt_e = self.Jt_e
-        if w == 1.0:
+        if w == 1.0:  # eq 24 is P_‖e‖ g alone (eq 9)
             return g - (Jt_e.dot(g) / self.denominator) * Jt_e
         if self.full_rank:  # P_e = 0 (eq 2): eq 24 is λ̄ P_‖e‖ g, with no zero vector to blend in
             return w * (g - (Jt_e.dot(g) / self.denominator) * Jt_e) if w > 0.0 else np.zeros(g.shape)
