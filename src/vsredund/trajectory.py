@@ -140,16 +140,19 @@ class TrajectoryRecorder:
         self._count = 0  # rows in the current chunk
         self._flushed = 0  # rows handed to the sink
         self._last: NDArray[np.float64] | None = None  # the last row handed to the sink
-        self._n_features = n_features
         self._has_joints = joints is not None
-        self._n_joints = 0 if joints is None else len(joints.names)
-        # Column indices resolved once, by name: the per-iteration writes use integers only.
+        n_joints = 0 if joints is None else len(joints.names)
+        # Column slices resolved once, by name: the per-iteration writes index with them only.
         # the scalars are the first columns, in the order of _SCALARS: one slice, no fancy indexing
         self._n_scalars = len(_SCALARS)
-        self._c_twist, self._c_main, self._c_sec = index["vx"], index["main_vx"], index["sec_vx"]
-        self._c_e, self._c_s = index["e0"], index["s0"]
-        self._c_q = index.get("q_1", 0)
-        self._c_qdot = index.get("qdot_1", 0)
+
+        def block(first: str, count: int) -> slice:
+            start = index.get(first, 0)  # no q_1 / qdot_1 without joints: that empty slice is never written
+            return slice(start, start + count)
+
+        self._twist, self._main, self._sec = block("vx", 6), block("main_vx", 6), block("sec_vx", 6)
+        self._e, self._s = block("e0", n_features), block("s0", n_features)
+        self._q, self._qdot = block("q_1", n_joints), block("qdot_1", n_joints)
         self._c_occlusion = index.get(OCCLUSION_MARGIN)
         if sink is not None:
             sink.start(self.columns)
@@ -196,24 +199,18 @@ class TrajectoryRecorder:
             step.projector_weight,
             step.gain,
             float(step.degenerate),
-            _secondary_ratio(step.qdot_secondary, step.g),
-            _secondary_fraction(step.qdot_secondary, step.g),
-            0.0 if step.g is None else math.sqrt(step.g @ step.g),  # ‖g‖, = np.linalg.norm to the bit
+            *_secondary_measures(step.qdot_secondary, step.g),  # secondary_ratio, secondary_fraction, g_norm
             scale,
         )
         if it.twists is not None:
-            total, main, secondary = it.twists
-            row[self._c_twist : self._c_twist + 6] = total
-            row[self._c_main : self._c_main + 6] = main
-            row[self._c_sec : self._c_sec + 6] = secondary
-        k = self._n_features
-        row[self._c_e : self._c_e + k] = it.error
-        row[self._c_s : self._c_s + k] = it.measurement.s
+            row[self._twist], row[self._main], row[self._sec] = it.twists  # total, main, secondary
+        row[self._e] = it.error
+        row[self._s] = it.measurement.s
         q = it.measurement.q
         if self._has_joints and q is not None:
-            row[self._c_q : self._c_q + self._n_joints] = q
+            row[self._q] = q
         if self._has_joints and it.applied is not None:
-            row[self._c_qdot : self._c_qdot + self._n_joints] = it.applied.qdot
+            row[self._qdot] = it.applied.qdot
         if self._c_occlusion is not None:
             occlusion = it.measurement.occlusion
             row[self._c_occlusion] = np.nan if occlusion is None else float(occlusion.distance_m.min())
@@ -242,20 +239,21 @@ CONTROL_SCALARS = (
 _SCALARS = ("iteration", "time", *CONTROL_SCALARS, "saturation_scale")
 
 
-def _secondary_ratio(qdot_secondary: NDArray[np.float64], g: NDArray[np.float64] | None) -> float:
-    """‖P g‖ / ‖g‖: how much of the secondary motion survives the projector (0 without g)."""
+def _secondary_measures(
+    qdot_secondary: NDArray[np.float64], g: NDArray[np.float64] | None
+) -> tuple[float, float, float]:
+    """(secondary_ratio, secondary_fraction, g_norm) of one iteration, from three dot products (all 0 without g):
+
+    * ‖P g‖ / ‖g‖: how much of the secondary motion survives the projector;
+    * (P g)·g / ‖g‖²: the component of P g along g, as a fraction of g. For a symmetric P (P_e, P_‖e‖ and
+      their blend, eq 2, 9, 24) it is gᵀPg/gᵀg ∈ [0, 1], the share of g that is realised; it is 1 only when
+      g lies in the range of P;
+    * ‖g‖ (= np.linalg.norm(g) to the bit: both are the square root of the same dot product).
+    """
     if g is None:
-        return 0.0
-    g_norm = math.sqrt(g @ g)  # = np.linalg.norm(g) to the bit, without its generic dispatch
-    return math.sqrt(qdot_secondary @ qdot_secondary) / g_norm if g_norm > 0.0 else 0.0
-
-
-def _secondary_fraction(qdot_secondary: NDArray[np.float64], g: NDArray[np.float64] | None) -> float:
-    """(P g)·g / ‖g‖²: the component of P g along g, as a fraction of g (0 without g).
-
-    For a symmetric P (P_e, P_‖e‖ and their blend, eq 2, 9, 24) it is gᵀPg/gᵀg ∈ [0, 1], the share of g
-    that is realised; it is 1 only when g lies in the range of P. ``g_norm`` (‖g‖) is logged beside it."""
-    if g is None:
-        return 0.0
-    g_norm2 = float(g @ g)
-    return float(qdot_secondary @ g) / g_norm2 if g_norm2 > 0.0 else 0.0
+        return 0.0, 0.0, 0.0
+    g_norm2 = float(g.dot(g))  # ndarray.dot: the product of @, without matmul's dispatch on 6-vectors
+    if g_norm2 == 0.0:
+        return 0.0, 0.0, 0.0
+    g_norm = math.sqrt(g_norm2)
+    return math.sqrt(qdot_secondary.dot(qdot_secondary)) / g_norm, float(qdot_secondary.dot(g)) / g_norm2, g_norm

@@ -54,7 +54,7 @@ def main(argv: list[str] | None = None) -> int:
     print("engines: CPU time of one core, best of single runs; sweeps: wall time of one sweep each")
     _print(engines)
     print_engine_ratios(engines)
-    visp = next((seconds for label, seconds in engines.items() if label.startswith("ViSP")), None)
+    visp = next((s for label, s in engines.items() if label.startswith("ViSP") and " whole run (" in label), None)
     print_sweep_ratios(engines, None if visp is None else 1.0 / visp)
     print(f"load average at end: {_load()}")
     if not args.engines_only:
