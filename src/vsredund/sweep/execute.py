@@ -51,6 +51,7 @@ def _run(
         file=log,
     )
     failures = sum(done[run_id]["status"] == ERROR for run_id in distinct if run_id in done)
+    recorded = dict(done)  # every outcome in DIR, as read_outcomes would give it once the parts are flushed
     writer = PartWriter(out_dir)
     from tqdm import tqdm
 
@@ -61,12 +62,14 @@ def _run(
         try:
             for outcomes in backend.run(todo, runner):
                 writer.add(outcomes)
+                for outcome in outcomes:
+                    recorded.setdefault(outcome["run_id"], outcome)
                 failures += sum(o["status"] == ERROR for o in outcomes)
                 bar.update(len(outcomes))
                 bar.set_postfix(failures=failures)
         finally:  # interrupted or not, what finished is on disk for the next attempt
             writer.flush()
-    compact_parts(out_dir)
+    compact_parts(out_dir, list(recorded.values()))
     meta = {
         "spec": str(spec.path),
         "spec_text": spec.path.read_text(encoding="utf-8") if spec.path.is_file() else "",
@@ -80,4 +83,4 @@ def _run(
     }
     if failures:
         print(f"vsredund sweep: {failures} of {len(distinct)} runs raised (status 'error')", file=log)
-    return write_results(out_dir, plan, read_outcomes(out_dir), meta)
+    return write_results(out_dir, plan, recorded, meta)

@@ -97,13 +97,13 @@ def read_outcomes(out_dir: Path) -> dict[str, Outcome]:
     return outcomes
 
 
-def compact_parts(out_dir: Path) -> None:
-    """Merge the part files into one (written before the others are removed: a crash in between leaves
-    duplicates, which :func:`read_outcomes` ignores)."""
+def compact_parts(out_dir: Path, outcomes: Sequence[Outcome]) -> None:
+    """Replace the part files by one holding `outcomes`, which must be what :func:`read_outcomes` gives of
+    them (the sweep keeps it in memory rather than reading every part again). Written before the others are
+    removed: a crash in between leaves duplicates, which :func:`read_outcomes` ignores."""
     parts = sorted((out_dir / PARTS_DIR).glob("part-*.parquet"))
     if len(parts) <= 1:
         return
-    outcomes = list(read_outcomes(out_dir).values())
     _write_atomically(
         pa.Table.from_pylist(outcomes, schema=OUTCOME_SCHEMA), out_dir / PARTS_DIR / "part-0-compacted.parquet"
     )
