@@ -48,3 +48,24 @@ def test_the_report_without_visp_or_numba_leaves_their_rows_out(capsys):
     print_engine_ratios(out)
     text = capsys.readouterr().out
     assert "numpy reference" in text and "ViSP" not in text and "compiled" not in text
+
+
+def test_the_sweep_report_gives_runs_per_second_against_visp_and_the_efficiency(capsys):
+    from vsredund.bench.engines import print_sweep_ratios
+
+    results = {
+        "sweep (compiled, --workers 1, one core): 1000 runs, wall end to end": 2.5,  # 400 runs/s
+        "sweep (compiled, --workers 1, one core): marginal wall per run (1000 -> 5000 runs)": 1.25e-3,  # 800 runs/s
+        "sweep (compiled, --workers 1): 5000 runs, wall end to end": 8.0,  # 625 runs/s
+        "sweep (compiled, --workers 2): 5000 runs, wall end to end": 5.0,  # 1000 runs/s: 1000 / (2 * 625) = 80 %
+        "numpy reference: case whole run (101 it.)": 4.1e-3,  # not a sweep: left out
+    }
+    print_sweep_ratios(results, visp_runs_per_s=320.0)
+    lines = capsys.readouterr().out.splitlines()
+    rates = {line.split(": ")[1]: line.split(": ")[2].split() for line in lines if "runs/s" in line}
+    assert rates["1000 runs, wall end to end"][:2] == ["400.0", "runs/s"]
+    assert rates["1000 runs, wall end to end"][3] == "1.25"  # 400 / 320
+    assert rates["marginal wall per run (1000 -> 5000 runs)"][0] == "800.0"
+    assert rates["marginal wall per run (1000 -> 5000 runs)"][3] == "2.50"
+    assert lines[-1].startswith("sweep parallel efficiency, 2 workers, 5000 runs: 80%")
+    assert len(lines) == 5

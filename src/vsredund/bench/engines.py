@@ -87,15 +87,18 @@ runs = {runs}
 """
 
 
-def bench_sweep(sizes: tuple[int, ...] = (1000, 5000), engine: str = "compiled") -> dict[str, float]:
+def bench_sweep(
+    sizes: tuple[int, ...] = (1000, 5000), scaling: tuple[int, ...] = (5000, 20000), engine: str = "compiled"
+) -> dict[str, float]:
     """`vsredund sweep SPEC --engine compiled` on free-camera specs, each in a fresh process as a user runs it
     (start-up, planning, the worker processes, Parquet): wall seconds end to end.
 
     - ``--workers 1`` with the whole process tree pinned to one core (the parent, its planning and its worker
       share it: the fair comparison with ViSP's serial runs), at every size; the marginal seconds per run
       between the smallest and the largest size are what a run costs once the fixed start-up is paid.
-    - the largest size with ``--workers 1`` and with ``--workers 2``, not pinned: the parallel efficiency
-      rate(2) / (2·rate(1)) on this machine's cores (2 here: the parent shares them with the workers).
+    - every size of `scaling` with ``--workers 1`` and with ``--workers 2``, not pinned: the parallel
+      efficiency rate(2) / (2·rate(1)) on this machine's cores (2 here: the parent shares them with the
+      workers, and its fixed start-up and end weigh less in a longer sweep).
     """
     out: dict[str, float] = {}
     with tempfile.TemporaryDirectory() as tmp:
@@ -117,10 +120,10 @@ def bench_sweep(sizes: tuple[int, ...] = (1000, 5000), engine: str = "compiled")
             label = f"sweep ({engine}, --workers 1, one core): marginal wall per run ({sizes[0]} -> {sizes[-1]} runs)"
             out[label] = (one_core[-1] - one_core[0]) / (sizes[-1] - sizes[0])
         if (os.cpu_count() or 1) >= 2:
-            for workers in (1, 2):
-                out[f"sweep ({engine}, --workers {workers}): {sizes[-1]} runs, wall end to end"] = sweep(
-                    sizes[-1], workers, pinned=False
-                )
+            for runs in scaling:
+                for workers in (1, 2):
+                    label = f"sweep ({engine}, --workers {workers}): {runs} runs, wall end to end"
+                    out[label] = sweep(runs, workers, pinned=False)
     return out
 
 
@@ -139,10 +142,11 @@ def print_sweep_ratios(results: dict[str, float], visp_runs_per_s: float | None)
         rates[label] = runs / seconds
         versus = f"  = {rates[label] / visp_runs_per_s:.2f} x ViSP's serial runs/s" if visp_runs_per_s else ""
         print(f"{label}: {rates[label]:7.1f} runs/s{versus}")
-    one = next((r for k, r in rates.items() if "--workers 1)" in k), None)
-    two = next((r for k, r in rates.items() if "--workers 2)" in k), None)
-    if one and two:
-        print(f"sweep parallel efficiency, 2 workers: {two / (2.0 * one):.0%} (rate(2) / (2 rate(1)))")
+    for label, two in rates.items():
+        one = rates.get(label.replace("--workers 2)", "--workers 1)"))
+        if "--workers 2)" in label and one:
+            size = label.split(": ")[1].split()[0]
+            print(f"sweep parallel efficiency, 2 workers, {size} runs: {two / (2.0 * one):.0%} (rate(2) / (2 rate(1)))")
 
 
 def _visp_run(name: str) -> tuple[tuple[int, float], tuple[int, float]] | None:
