@@ -67,5 +67,5 @@ def test_the_sweep_report_gives_runs_per_second_against_visp_and_the_efficiency(
     assert rates["1000 runs, wall end to end"][3] == "1.25"  # 400 / 320
     assert rates["marginal wall per run (1000 -> 5000 runs)"][0] == "800.0"
     assert rates["marginal wall per run (1000 -> 5000 runs)"][3] == "2.50"
-    assert lines[-1].startswith("sweep parallel efficiency, 2 workers, 5000 runs: 80%")
+    assert lines[-1].startswith("sweep parallel efficiency, 2 workers (compiled, 5000 runs): 80%")
     assert len(lines) == 5

@@ -88,7 +88,10 @@ runs = {runs}
 
 
 def bench_sweep(
-    sizes: tuple[int, ...] = (1000, 5000), scaling: tuple[int, ...] = (5000, 20000), engine: str = "compiled"
+    sizes: tuple[int, ...] = (1000, 5000),
+    scaling: tuple[int, ...] = (5000, 20000),
+    engine: str = "compiled",
+    numpy_scaling: int = 400,
 ) -> dict[str, float]:
     """`vsredund sweep SPEC --engine compiled` on free-camera specs, each in a fresh process as a user runs it
     (start-up, planning, the worker processes, Parquet): wall seconds end to end.
@@ -98,15 +101,16 @@ def bench_sweep(
       between the smallest and the largest size are what a run costs once the fixed start-up is paid.
     - every size of `scaling` with ``--workers 1`` and with ``--workers 2``, not pinned: the parallel
       efficiency rate(2) / (2·rate(1)) on this machine's cores (2 here: the parent shares them with the
-      workers, and its fixed start-up and end weigh less in a longer sweep).
+      workers, and its fixed start-up and end weigh less in a longer sweep); and `numpy_scaling` runs on the
+      numpy engine, ~15 ms a run, where the parent's share of the cores is negligible.
     """
     out: dict[str, float] = {}
     with tempfile.TemporaryDirectory() as tmp:
 
-        def sweep(runs: int, workers: int, pinned: bool) -> float:
+        def sweep(runs: int, workers: int, pinned: bool, engine: str = engine) -> float:
             spec = Path(tmp) / f"spec{runs}.toml"
             spec.write_text(SWEEP_SPEC.format(runs=runs), encoding="utf-8")
-            folder = Path(tmp) / f"out{runs}-{workers}-{pinned}"
+            folder = Path(tmp) / f"out{runs}-{workers}-{pinned}-{engine}"
             command = [sys.executable, "-m", "vsredund.cli", "sweep", str(spec), "--out", str(folder)]
             command += ["--workers", str(workers), "--engine", engine, "--no-progress"]
             t0 = time.perf_counter()
@@ -124,6 +128,9 @@ def bench_sweep(
                 for workers in (1, 2):
                     label = f"sweep ({engine}, --workers {workers}): {runs} runs, wall end to end"
                     out[label] = sweep(runs, workers, pinned=False)
+            for workers in (1, 2):
+                label = f"sweep (numpy, --workers {workers}): {numpy_scaling} runs, wall end to end"
+                out[label] = sweep(numpy_scaling, workers, pinned=False, engine="numpy")
     return out
 
 
@@ -145,8 +152,8 @@ def print_sweep_ratios(results: dict[str, float], visp_runs_per_s: float | None)
     for label, two in rates.items():
         one = rates.get(label.replace("--workers 2)", "--workers 1)"))
         if "--workers 2)" in label and one:
-            size = label.split(": ")[1].split()[0]
-            print(f"sweep parallel efficiency, 2 workers, {size} runs: {two / (2.0 * one):.0%} (rate(2) / (2 rate(1)))")
+            what = f"{label.split(' (')[1].split(',')[0]}, {label.split(': ')[1].split()[0]} runs"
+            print(f"sweep parallel efficiency, 2 workers ({what}): {two / (2.0 * one):.0%} (rate(2) / (2 rate(1)))")
 
 
 def _visp_run(name: str) -> tuple[tuple[int, float], tuple[int, float]] | None:
