@@ -55,3 +55,16 @@ def test_draws_are_seeded_per_key_and_extend_as_a_prefix():
     picks = [v for v, _ in Choice(("a", "b", "c")).draw(key_generator(7, "x"), 3000, None)]
     assert set(picks) == {"a", "b", "c"}
     assert abs(picks.count("a") / 3000 - 1 / 3) < 0.04  # 4 sigma
+
+
+def test_a_ball_point_is_the_construction_on_arrays_bit_for_bit():
+    """The draw on Python floats gives the very bits of the construction written with arrays (normals over
+    their norm, times radius·cbrt(U)), draw after draw from one generator: the runs of a sweep planned by the
+    array version keep their run_ids."""
+    fast, reference = np.random.default_rng(17), np.random.default_rng(17)
+    for _ in range(2000):
+        point = uniform_in_ball(fast, 0.05, 1)[0]
+        direction = reference.standard_normal((1, 3))
+        direction /= np.linalg.norm(direction, axis=1, keepdims=True)
+        expected = (direction * (0.05 * np.cbrt(reference.random(1)))[:, None])[0]
+        assert point.tolist() == expected.tolist()

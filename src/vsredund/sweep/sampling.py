@@ -20,6 +20,7 @@ The pose ball (``{ around = "base", translation_m = r, rotation_deg = a }``), ex
 from __future__ import annotations
 
 import hashlib
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -39,11 +40,16 @@ def key_generator(seed: int, key: str) -> np.random.Generator:
 
 
 def uniform_in_ball(rng: np.random.Generator, radius: float, n: int) -> NDArray[np.float64]:
-    """n points uniform in the 3-D ball of `radius`: isotropic direction, distance radius·U^(1/3)."""
-    direction = rng.standard_normal((n, 3))
-    direction /= np.linalg.norm(direction, axis=1, keepdims=True)
-    distance = radius * np.cbrt(rng.random(n))
-    return direction * distance[:, None]
+    """n points uniform in the 3-D ball of `radius`: isotropic direction, distance radius·U^(1/3), drawn one
+    point after the other (three normals, then U). Computed on Python floats (a sweep plans a draw in
+    microseconds), with numpy's cbrt: the same bits as the construction on arrays."""
+    points = np.empty((n, 3))
+    for i in range(n):
+        x, y, z = rng.standard_normal(3).tolist()
+        norm = math.sqrt(x * x + y * y + z * z)
+        distance = radius * float(np.cbrt(rng.random()))
+        points[i] = (x / norm * distance, y / norm * distance, z / norm * distance)
+    return points
 
 
 def perturb_pose(
