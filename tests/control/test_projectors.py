@@ -102,14 +102,17 @@ def test_switched_operator_and_law_tend_to_classic_at_e0(t, e0, width):
     P_n = norm_projector(e, J)
     q_e = classic_law(0.5, e, J)
     q_n = norm_law(0.5, e, J)
+    # w·a + (1 − w)·b − b is exact up to a few ulps of the operands: a J with tiny entries has a J⁺ (and q̇)
+    # of 1e5, whose round-off alone is 1e-11 (hypothesis found J = 3.4e-5 · 11ᵀ, e = (9, 9))
+    round_off = 1e-12 + 8 * np.finfo(float).eps * sum(map(np.linalg.norm, (P_n, P_e, q_n, q_e)))
     previous = np.inf
     for delta in (1e-1, 1e-2, 1e-3, 1e-4):
         w = switch_weight(e0 + delta * width, e0, e1)
         gap = np.linalg.norm(switched_projector(w, P_n, P_e) - P_e) + np.linalg.norm(blend_law(w, q_n, q_e) - q_e)
-        assert gap <= previous + 1e-12
+        assert gap <= previous + round_off
         previous = gap
     # (absolute slack: where both operators coincide, e.g. k = n = 1, the gap is pure round-off)
-    assert previous <= 1e-3 * (np.linalg.norm(P_n - P_e) + np.linalg.norm(q_n - q_e)) + 1e-12
+    assert previous <= 1e-3 * (np.linalg.norm(P_n - P_e) + np.linalg.norm(q_n - q_e)) + round_off
     assert switch_weight(e0, e0, e1) == 0.0
 
 
