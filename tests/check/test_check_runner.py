@@ -2,9 +2,18 @@
 
 from __future__ import annotations
 
+import math
+from collections.abc import Callable
+from concurrent.futures import Future
+from concurrent.futures.process import BrokenProcessPool
+from multiprocessing.context import BaseContext
+from typing import ClassVar
+
+import pytest
 from check_helpers import BASE, copy_scenario
 
 from vsredund import check as chk
+from vsredund.check import runner
 from vsredund.config import load_scenario, scenario_paths
 
 
@@ -39,3 +48,103 @@ def test_run_scenario_file_reports_flat_plain_metrics():
     assert result.error is None and result.metrics is not None
     assert type(result.metrics["iterations"]) is int and type(result.metrics["converged"]) is bool
     assert not any(isinstance(v, dict) for v in result.metrics.values())
+
+
+# --- the pool's bookkeeping, in this process -------------------------------------------------------------------
+# The parallel-jobs test above runs the real pool, whose workers import the unmutated src/, so mutmut cannot
+# see the bookkeeping through it. Below, the executor runs each submitted call at once in this process and
+# run_scenario_file is replaced by a stub: what is left is run_scenarios' own logic.
+
+
+class InlineExecutor:
+    """A ProcessPoolExecutor stand-in that runs each call when it is submitted and records how it was made."""
+
+    made: ClassVar[list[InlineExecutor]] = []
+
+    def __init__(self, max_workers: int, mp_context: BaseContext) -> None:
+        self.max_workers, self.mp_context = max_workers, mp_context
+        InlineExecutor.made.append(self)
+
+    def __enter__(self) -> InlineExecutor:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        return None
+
+    def submit(self, fn: Callable[[str], chk.RunResult], path: str) -> Future[chk.RunResult]:
+        future: Future[chk.RunResult] = Future()
+        try:
+            future.set_result(fn(path))
+        except Exception as exc:  # as a real pool does: the exception surfaces in future.result()
+            future.set_exception(exc)
+        return future
+
+
+def _stub_run(path: str) -> chk.RunResult:
+    if path.startswith("dies"):
+        raise BrokenProcessPool("a worker terminated abruptly")
+    return chk.RunResult(path, {"path": path}, 0.25)
+
+
+@pytest.fixture
+def inline_pool(monkeypatch):
+    InlineExecutor.made = []
+    monkeypatch.setattr(runner, "ProcessPoolExecutor", InlineExecutor)
+    monkeypatch.setattr(runner, "run_scenario_file", _stub_run)
+    return InlineExecutor.made
+
+
+@pytest.mark.parametrize(
+    ("jobs", "paths", "workers"), [(2, ["a", "b", "c"], 2), (8, ["a", "b", "c"], 3), (2, ["a", "b"], 2)]
+)
+def test_jobs_use_a_spawn_pool_of_at_most_one_worker_per_scenario(inline_pool, jobs, paths, workers):
+    # Kills: max_workers = jobs or len(paths) alone (max instead of min), the "fork" or default context (MuJoCo's
+    # OpenGL state does not survive a fork), `len(paths) <= 1` → `<= 2` (two scenarios run serially).
+    seen: list[chk.RunResult] = []
+    results = chk.run_scenarios(paths, jobs=jobs, on_done=seen.append)
+    (pool,) = inline_pool  # one pool, made once
+    assert pool.max_workers == workers
+    assert pool.mp_context.get_start_method() == "spawn"
+    assert results == {p: chk.RunResult(p, {"path": p}, 0.25) for p in paths}
+    # every result handed to on_done once, as the very object stored
+    assert sorted(r.path for r in seen) == paths and all(results[r.path] is r for r in seen)
+
+
+@pytest.mark.parametrize(("jobs", "paths"), [(1, ["a", "b"]), (0, ["a", "b"]), (4, ["a"]), (4, [])])
+def test_one_job_or_one_scenario_runs_in_this_process_in_order(inline_pool, jobs, paths):
+    # Kills: `jobs <= 1` → `< 1` and `len(paths) <= 1` → `< 1` (a pool started for a single job or scenario),
+    # `and` for `or`, and on_done not called in the serial path.
+    seen: list[str] = []
+    results = chk.run_scenarios(paths, jobs=jobs, on_done=lambda r: seen.append(r.path))
+    assert inline_pool == []
+    assert seen == paths and list(results) == paths
+    assert all(results[p] == chk.RunResult(p, {"path": p}, 0.25) for p in paths)
+
+
+def test_without_on_done_both_paths_still_return_every_result(inline_pool):
+    assert list(chk.run_scenarios(["a", "b"], jobs=1)) == ["a", "b"]
+    assert sorted(chk.run_scenarios(["a", "b"], jobs=2)) == ["a", "b"]
+
+
+def test_a_dead_worker_is_an_error_result_of_its_own_scenario_and_the_others_still_run(inline_pool):
+    # Kills: the result filed under another path, the time not NaN (no time was measured), the message without
+    # the exception's type or text, and one dead worker stopping the other scenarios.
+    seen: list[str] = []
+    results = chk.run_scenarios(["a", "dies", "b"], jobs=2, on_done=lambda r: seen.append(r.path))
+    assert sorted(seen) == ["a", "b", "dies"]
+    dead = results["dies"]
+    assert dead.path == "dies" and dead.metrics is None and math.isnan(dead.wall_time_s)
+    assert dead.error == "worker failed: BrokenProcessPool: a worker terminated abruptly"
+    assert results["a"].error is None and results["b"].metrics == {"path": "b"}
+
+
+def test_a_scenario_that_fails_to_load_is_an_error_result_not_an_exception(tmp_path):
+    # Kills: the error text without the exception's type or message, metrics not None, no traceback.
+    missing = tmp_path / "nowhere.toml"
+    result = chk.run_scenario_file(str(missing))
+    assert result.path == str(missing) and result.metrics is None
+    assert result.error is not None
+    first, *rest = result.error.splitlines()
+    assert first.startswith("ScenarioError: ") and str(missing) in first
+    assert rest[0] == "Traceback (most recent call last):"
+    assert 0.0 <= result.wall_time_s < math.inf
