@@ -172,3 +172,59 @@ def test_expected_text(spec, text):
 def test_an_equals_regression_says_what_it_was_and_what_it_is(golden, measured, detail):
     # Kills: the text replaced by None, either value left out, `and` → `or` between the two list tests.
     assert chk.compare_metric("m", {"equals": golden}, measured).detail == detail
+
+
+# --- the whole result of each verdict, written by hand -------------------------------------------------------
+
+MISSING = "missing from the run (renamed or removed? `--update` drops it from the golden file)"
+
+
+@pytest.mark.parametrize(
+    ("spec", "measured", "present", "result"),
+    [
+        (
+            {"max": 1e-4},
+            None,
+            False,
+            chk.MetricResult("m", "≤ 0.0001", "", chk.REGRESSED, MISSING, {"max": 1e-4}, None),
+        ),
+        ({"ignore": True}, 7, True, chk.MetricResult("m", "(ignored)", "7", chk.IGNORED, "", {"ignore": True}, 7)),
+        ({"equals": [1]}, [1], True, chk.MetricResult("m", "= [1]", "[1]", chk.OK, "", {"equals": [1]}, [1])),
+        (
+            {"equals": 2},
+            3,
+            True,
+            chk.MetricResult("m", "= 2", "3", chk.REGRESSED, "was 2, now 3", {"equals": 2}, 3),
+        ),
+        (
+            {"min": 0.5},
+            "x",
+            True,
+            chk.MetricResult("m", "≥ 0.5", '"x"', chk.REGRESSED, 'expected a number, got "x"', {"min": 0.5}, "x"),
+        ),
+        ({"value": 2, "abs": 1}, 3, True, chk.MetricResult("m", "2 ± 1", "3", chk.OK, "", {"value": 2, "abs": 1}, 3)),
+    ],
+    ids=["missing", "ignored", "equals-ok", "equals-regressed", "not-a-number", "value-ok"],
+)
+def test_each_verdict_carries_the_spec_the_measured_value_and_both_texts(spec, measured, present, result):
+    # Kills: any field of a result (the metric's name, the expected or measured text, the detail, the spec, the
+    # measured value) dropped or replaced by None / "XXXX" in one of compare_metric's returns; the reports
+    # (check-report.json, JUnit) print exactly these fields.
+    assert chk.compare_metric("m", spec, measured, present) == result
+
+
+@pytest.mark.parametrize(
+    ("golden", "measured"),
+    [(0.5, 0.25), (0.5, float("nan")), (float("nan"), 0.5), (1.0, 2)],
+    ids=["two-floats", "float-nan", "nan-float", "float-int"],
+)
+def test_equals_of_different_numbers_regresses(golden, measured):
+    # Kills: `isinstance(a, float) and isinstance(b, float)` → `or` in the NaN test of `equal`, which made any
+    # float "equal" to any other value.
+    assert chk.compare_metric("m", {"equals": golden}, measured).verdict == chk.REGRESSED
+
+
+def test_a_new_metric_says_it_is_not_in_the_golden_file():
+    # Kills: the detail of a new metric replaced or dropped (shown in the verbose table and the JSON report).
+    (result,) = chk.compare({"metrics": {}}, {"iterations": 3})
+    assert result == chk.MetricResult("iterations", "", "3", chk.NEW, "not in the golden file", None, 3)
