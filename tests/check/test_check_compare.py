@@ -228,3 +228,24 @@ def test_a_new_metric_says_it_is_not_in_the_golden_file():
     # Kills: the detail of a new metric replaced or dropped (shown in the verbose table and the JSON report).
     (result,) = chk.compare({"metrics": {}}, {"iterations": 3})
     assert result == chk.MetricResult("iterations", "", "3", chk.NEW, "not in the golden file", None, 3)
+
+
+@pytest.mark.parametrize(
+    ("spec", "measured", "verdict", "detail"),
+    [
+        ({"value": float("nan")}, 1.0, chk.REGRESSED, "was nan, now 1"),
+        ({"value": float("nan")}, float("nan"), chk.OK, ""),
+        ({"value": 1.0, "abs": 0.5}, float("nan"), chk.REGRESSED, "was 1, now nan"),
+        ({"min": 0.05}, 0.04, chk.REGRESSED, "below min 0.05 by 0.01"),
+        ({"max": 2.0}, 2.5, chk.REGRESSED, "above max 2 by 0.5"),
+        ({"max": 2.0}, 2.0, chk.OK, ""),  # bounds are inclusive
+        ({"value": 1.0, "min": 2.0, "max": 0.5}, 1.0, chk.REGRESSED, "below min 2 by 1; above max 0.5 by 0.5"),
+    ],
+    ids=["nan-golden", "nan-both", "nan-measured", "below-min", "above-max", "at-max", "both-bounds"],
+)
+def test_numeric_details_name_the_values_and_the_distance(spec, measured, verdict, detail):
+    # Kills: the NaN test reading the measured value as None (a NaN golden value then crashes or passes), the
+    # golden value left out of the NaN message, the bound left out of the min message, `min − x` → `min + x`
+    # (0.05 + 0.04 = 0.09, not 0.01), and the problems of one metric not all reported.
+    result = chk.compare_metric("m", spec, measured)
+    assert (result.verdict, result.detail) == (verdict, detail)

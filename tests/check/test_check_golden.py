@@ -8,6 +8,7 @@ import json
 import pytest
 
 from vsredund import check as chk
+from vsredund.check import golden as golden_module
 from vsredund.config import scenario_paths
 
 
@@ -92,3 +93,21 @@ def test_write_golden_creates_missing_folders_and_rewrites_only_a_changed_file(t
     golden = {"scenario": "s", "metrics": {"a": {"value": 1}}}
     assert chk.write_golden(path, golden) and not chk.write_golden(path, golden)
     assert chk.load_golden(path, "s") == golden
+
+
+@pytest.mark.parametrize("checkout", [None, "without-golden"], ids=["installed", "checkout-without-golden"])
+def test_without_a_checkouts_golden_folder_the_error_says_to_pass_golden(tmp_path, monkeypatch, checkout):
+    # Kills: `checkout is None or not …is_dir()` → `and` (a checkout without tests/golden handed out), and the
+    # advice replaced, dropped or upper-cased (`--golden DIR` is the option's spelling in `vsredund check -h`).
+    monkeypatch.setattr(golden_module, "source_checkout", lambda: None if checkout is None else tmp_path)
+    with pytest.raises(chk.GoldenError) as exc:
+        chk.golden_dir()
+    assert "not run from its checkout; pass --golden DIR (a checkout's tests/golden, or your own folder" in str(
+        exc.value
+    )
+
+
+def test_a_checkouts_golden_folder_is_its_tests_golden(tmp_path, monkeypatch):
+    (tmp_path / "tests" / "golden").mkdir(parents=True)
+    monkeypatch.setattr(golden_module, "source_checkout", lambda: tmp_path)
+    assert chk.golden_dir() == tmp_path / "tests" / "golden"
