@@ -152,6 +152,9 @@ def test_object_metrics_are_checked_key_by_key():
         ({"value": 3}, "3 exactly"),
         ({"max": 1e-4}, "≤ 0.0001"),
         ({"value": 0.3, "abs": 0.1, "min": 0.25}, "0.3 ± 0.1, ≥ 0.25"),
+        # both tolerances: either may hold (the looser wins). Kills: the " or " between them replaced.
+        ({"value": 100, "abs": 1, "rel": 0.02}, "100 ± 1 or ± 2%"),
+        ({"min": 0, "max": 1.5}, "≥ 0, ≤ 1.5"),
         ({"equals": True}, "= true"),
         ({"ignore": True}, "(ignored)"),
     ],

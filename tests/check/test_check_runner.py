@@ -121,6 +121,11 @@ def test_one_job_or_one_scenario_runs_in_this_process_in_order(inline_pool, jobs
     assert all(results[p] == chk.RunResult(p, {"path": p}, 0.25) for p in paths)
 
 
+def test_one_job_is_the_default(inline_pool):
+    # Kills: the default `jobs = 1` → 2 (worker processes nobody asked for).
+    assert list(chk.run_scenarios(["a", "b"])) == ["a", "b"] and inline_pool == []
+
+
 def test_without_on_done_both_paths_still_return_every_result(inline_pool):
     assert list(chk.run_scenarios(["a", "b"], jobs=1)) == ["a", "b"]
     assert sorted(chk.run_scenarios(["a", "b"], jobs=2)) == ["a", "b"]
