@@ -23,6 +23,21 @@ from vsredund.config import scenario_paths
         ({"value": "412"}, "value must be a number, got '412'"),
         ({"value": 412, "abs": -1}, "abs must be >= 0, got -1"),
         ({"ignore": False}, "ignore must be true"),
+        # every key of each rule, one by one. Kills: a key misspelt in the rule's key list (the rule then
+        # never fires for that key), and the separators of the unknown/known key lists.
+        (
+            {"value": 1, "tol": 2, "sigma": 3},
+            "unknown key(s) tol, sigma (known: equals, value, abs, rel, min, max, ignore, note)",
+        ),
+        ({"equals": 1, "value": 1}, "equals cannot be combined with value/abs/rel/min/max"),
+        ({"equals": 1, "rel": 0.1}, "equals cannot be combined"),
+        ({"equals": 1, "min": 0}, "equals cannot be combined"),
+        ({"equals": 1, "max": 2}, "equals cannot be combined"),
+        ({"min": "0"}, "min must be a number, got '0'"),
+        ({"max": None}, "max must be a number, got None"),
+        ({"value": 1, "abs": True}, "abs must be a number, got True"),
+        ({"value": 1, "rel": "1%"}, "rel must be a number, got '1%'"),
+        ({"value": 1, "rel": -0.01}, "rel must be >= 0, got -0.01"),
     ],
 )
 def test_a_malformed_spec_names_the_file_and_metric(tmp_path, spec, message):

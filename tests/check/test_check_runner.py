@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable
 from concurrent.futures import Future
 from concurrent.futures.process import BrokenProcessPool
@@ -153,3 +154,56 @@ def test_a_scenario_that_fails_to_load_is_an_error_result_not_an_exception(tmp_p
     assert first.startswith("ScenarioError: ") and str(missing) in first
     assert rest[0] == "Traceback (most recent call last):"
     assert 0.0 <= result.wall_time_s < math.inf
+
+
+def test_a_crash_keeps_the_three_outermost_frames_of_its_traceback(monkeypatch):
+    # The error goes into check-report.json and a JUnit message: the frames nearest run_scenario_file say where
+    # it failed, the rest is noise. Kills: `limit=3` → None or 4.
+    def deep(n: int) -> None:
+        if n == 0:
+            raise RuntimeError("bad scenario")
+        deep(n - 1)
+
+    monkeypatch.setattr(runner, "load_scenario", lambda path: deep(10))
+    result = chk.run_scenario_file("s.toml")
+    assert result.error is not None and result.error.startswith("RuntimeError: bad scenario\n")
+    assert result.error.count('\n  File "') == 3
+
+
+def test_the_wall_time_is_the_time_the_call_took(monkeypatch):
+    # A property, not a timing: the measured time lies between 0 and the time around the call.
+    # Kills: `perf_counter() - t0` → `+ t0` (a time since the machine started) in both returns.
+    monkeypatch.setattr(runner, "load_scenario", lambda path: 1 / 0)
+    before = time.perf_counter()
+    crashed = chk.run_scenario_file("s.toml")
+    monkeypatch.undo()
+    ok = chk.run_scenario_file(str(scenario_paths()[BASE]))
+    around = time.perf_counter() - before
+    assert crashed.error is not None and ok.error is None
+    assert 0.0 <= crashed.wall_time_s <= around and 0.0 <= ok.wall_time_s <= around
+
+
+def test_by_default_every_bundled_scenario_is_a_target():
+    # Kills: `quick = False` → True by default (the full check would quietly run the quick subset).
+    assert {t.name for t in chk.select_targets([])} == set(scenario_paths())
+
+
+def test_a_file_named_twice_is_checked_once_and_the_names_after_it_are_kept():
+    # Kills: the duplicate skipped with `break` instead of `continue` (every name after it dropped).
+    by_path = str(scenario_paths()[BASE])
+    assert [t.name for t in chk.select_targets([BASE, by_path, "paper-case1c"])] == [BASE, "paper-case1c"]
+
+
+def test_two_files_with_one_stem_are_refused(tmp_path):
+    with pytest.raises(chk.GoldenError) as exc:
+        chk.select_targets([BASE, str(copy_scenario(tmp_path))])
+    assert str(exc.value).startswith(f"two scenario files are called {BASE!r} (")
+    assert str(exc.value).endswith("); golden files are keyed by file stem, so check them separately")
+
+
+def test_a_golden_file_of_another_scenario_is_refused(tmp_path):
+    # Kills: the golden file loaded without the scenario's name (its "scenario" key then never checked).
+    (tmp_path / f"{BASE}.json").write_text('{"scenario": "paper-case1c", "metrics": {}}', encoding="utf-8")
+    with pytest.raises(chk.GoldenError) as exc:
+        chk.select_targets([BASE], golden=tmp_path)
+    assert f"\"scenario\" is 'paper-case1c', expected '{BASE}'" in str(exc.value)

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import time
 
 import pytest
 from check_helpers import BASE
@@ -116,4 +117,6 @@ def test_check_reports_in_target_order_with_progress_and_its_settings(target, mo
     assert progress == [("other", 1, 2), (BASE, 2, 2)]
     assert [s.name for s in report.scenarios] == [BASE, "other"]
     assert (report.golden_dir, report.update, report.jobs) == (str(tmp_path), False, 1)
+    # a property, not a timing. Kills: `perf_counter() - t0` → `+ t0`.
+    assert 0.0 <= report.wall_time_s < time.perf_counter()
     assert not target.golden_path.exists()
