@@ -38,6 +38,7 @@ from vsredund.config import scenario_paths
         ({"value": 1, "abs": True}, "abs must be a number, got True"),
         ({"value": 1, "rel": "1%"}, "rel must be a number, got '1%'"),
         ({"value": 1, "rel": -0.01}, "rel must be >= 0, got -0.01"),
+        ({"rel": 0.1, "max": 3}, "abs/rel need a value"),
     ],
 )
 def test_a_malformed_spec_names_the_file_and_metric(tmp_path, spec, message):
