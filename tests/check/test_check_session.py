@@ -120,3 +120,5 @@ def test_check_reports_in_target_order_with_progress_and_its_settings(target, mo
     # a property, not a timing. Kills: `perf_counter() - t0` → `+ t0`.
     assert 0.0 <= report.wall_time_s < time.perf_counter()
     assert not target.golden_path.exists()
+    # and the jobs asked for reach the runner and the report. Kills: `jobs` not handed to run_scenarios.
+    assert chk.check([target], jobs=3, golden=tmp_path).jobs == 3 and calls[-1] == ([str(target.path)], 3)
