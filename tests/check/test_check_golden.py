@@ -8,6 +8,7 @@ import json
 import pytest
 
 from vsredund import check as chk
+from vsredund.check import golden as golden_module
 from vsredund.config import scenario_paths
 
 
@@ -22,6 +23,22 @@ from vsredund.config import scenario_paths
         ({"value": "412"}, "value must be a number, got '412'"),
         ({"value": 412, "abs": -1}, "abs must be >= 0, got -1"),
         ({"ignore": False}, "ignore must be true"),
+        # every key of each rule, one by one. Kills: a key misspelt in the rule's key list (the rule then
+        # never fires for that key), and the separators of the unknown/known key lists.
+        (
+            {"value": 1, "tol": 2, "sigma": 3},
+            "unknown key(s) tol, sigma (known: equals, value, abs, rel, min, max, ignore, note)",
+        ),
+        ({"equals": 1, "value": 1}, "equals cannot be combined with value/abs/rel/min/max"),
+        ({"equals": 1, "rel": 0.1}, "equals cannot be combined"),
+        ({"equals": 1, "min": 0}, "equals cannot be combined"),
+        ({"equals": 1, "max": 2}, "equals cannot be combined"),
+        ({"min": "0"}, "min must be a number, got '0'"),
+        ({"max": None}, "max must be a number, got None"),
+        ({"value": 1, "abs": True}, "abs must be a number, got True"),
+        ({"value": 1, "rel": "1%"}, "rel must be a number, got '1%'"),
+        ({"value": 1, "rel": -0.01}, "rel must be >= 0, got -0.01"),
+        ({"rel": 0.1, "max": 3}, "abs/rel need a value"),
     ],
 )
 def test_a_malformed_spec_names_the_file_and_metric(tmp_path, spec, message):
@@ -92,3 +109,21 @@ def test_write_golden_creates_missing_folders_and_rewrites_only_a_changed_file(t
     golden = {"scenario": "s", "metrics": {"a": {"value": 1}}}
     assert chk.write_golden(path, golden) and not chk.write_golden(path, golden)
     assert chk.load_golden(path, "s") == golden
+
+
+@pytest.mark.parametrize("checkout", [None, "without-golden"], ids=["installed", "checkout-without-golden"])
+def test_without_a_checkouts_golden_folder_the_error_says_to_pass_golden(tmp_path, monkeypatch, checkout):
+    # Kills: `checkout is None or not …is_dir()` → `and` (a checkout without tests/golden handed out), and the
+    # advice replaced, dropped or upper-cased (`--golden DIR` is the option's spelling in `vsredund check -h`).
+    monkeypatch.setattr(golden_module, "source_checkout", lambda: None if checkout is None else tmp_path)
+    with pytest.raises(chk.GoldenError) as exc:
+        chk.golden_dir()
+    assert "not run from its checkout; pass --golden DIR (a checkout's tests/golden, or your own folder" in str(
+        exc.value
+    )
+
+
+def test_a_checkouts_golden_folder_is_its_tests_golden(tmp_path, monkeypatch):
+    (tmp_path / "tests" / "golden").mkdir(parents=True)
+    monkeypatch.setattr(golden_module, "source_checkout", lambda: tmp_path)
+    assert chk.golden_dir() == tmp_path / "tests" / "golden"
