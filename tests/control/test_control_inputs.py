@@ -12,7 +12,7 @@ import pytest
 from vsredund.control import ControllerConfig, GainSchedule, Law, Projector, RedundancyController, pinv
 from vsredund.control.linalg import as_matrix, as_vector
 from vsredund.control.projectors import norm_denominator
-from vsredund.control.secondary import TaskContext
+from vsredund.control.secondary import Proximity, TaskContext
 
 
 @pytest.mark.parametrize(
@@ -106,6 +106,18 @@ class RecordingTask:
         return self.g
 
 
+@dataclass
+class ProjectorReader:
+    """A secondary task that reads the n×n projector (as the iterative joint-limit scheme does)."""
+
+    g: np.ndarray
+    seen: list[np.ndarray] = field(default_factory=list)
+
+    def joint_velocity(self, ctx: TaskContext) -> np.ndarray:
+        self.seen.append(ctx.projector)
+        return self.g
+
+
 @pytest.mark.parametrize("with_q", [True, False])
 def test_tasks_see_this_iterations_context(with_q):
     """The task sees q (zeros when the plant has none), J_cam, this iteration's q̇_main and the projector
@@ -135,6 +147,36 @@ def test_fallback_evaluates_nothing_singular(law, projector):
     assert step.degenerate
     np.testing.assert_array_equal(step.qdot_main, np.zeros(6))
     np.testing.assert_array_equal(step.projector, np.zeros((6, 6)))  # P_e of a full-column-rank J
+
+
+@pytest.mark.parametrize("law", list(Law))
+@pytest.mark.parametrize("projector", list(Projector))
+def test_fallback_with_a_rank_deficient_J_evaluates_nothing_singular(law, projector):
+    """The same at e = 0 with a 6×7 J = [I_6 0] (rank 6 < 7): P_e = I − J⁺J = diag(0, …, 0, 1) is not zero, so
+    P·g takes the blend path rather than the full-rank shortcut, and a task reading P forms the matrix.
+    P_e g for g = 1 is (0, …, 0, 1) by hand. Kills: P_‖e‖ g or P_‖e‖ formed at λ̄ = 0 (`w > 0` → `w >= 0`,
+    `or True` in ProjectorTerms.apply and .matrix): 0/0 with the denominator eᵀJJᵀe = 0."""
+    P_e = np.zeros((7, 7))
+    P_e[6, 6] = 1.0
+    reader = ProjectorReader(np.ones(7))
+    with np.errstate(all="raise"):
+        cfg = ControllerConfig(law=law, projector=projector)
+        step = RedundancyController(cfg, [reader]).compute(np.zeros(6), np.eye(6, 7))
+    assert step.degenerate
+    np.testing.assert_array_equal(step.qdot_secondary, P_e[6])
+    np.testing.assert_array_equal(reader.seen, [P_e])
+
+
+def test_tasks_see_the_plants_proximity_and_occlusion():
+    """Kills: TaskContext built with proximity or occlusion None, or with occlusion in proximity's place."""
+    rng = np.random.default_rng(5)
+    J, e = rng.normal(size=(8, 7)), rng.normal(size=8)
+    near = Proximity(np.array([0.2]), rng.normal(size=(1, 7)), np.zeros(1), ("link / obstacle #1",))
+    margins = Proximity(np.array([30.0, 12.0]), rng.normal(size=(2, 7)), np.zeros(2))
+    task = RecordingTask(np.zeros(7))
+    RedundancyController(ControllerConfig(), [task]).compute(e, J, None, None, near, occlusion=margins)
+    (ctx,) = task.seen
+    assert ctx.proximity is near and ctx.occlusion is margins
 
 
 @pytest.mark.parametrize(

@@ -68,3 +68,11 @@ def test_pinv_matches_the_constructed_pseudo_inverse(kj):
     np.testing.assert_allclose(pinv(kj.J), expected, atol=1e-8 * scale)
     V_kept = kj.V[:, : kj.sigma.size][:, kj.kept]
     np.testing.assert_allclose(classic_projector(kj.J), np.eye(kj.J.shape[1]) - V_kept @ V_kept.T, atol=1e-8)
+
+
+def test_the_given_rcond_is_the_one_used():
+    """σ = (1, 1e-3): with rcond = 1e-2 the second value is below 1e-2·σ_max and cut (J⁺ = diag(1, 0)); the
+    default 1e-6 would keep it (J⁺ = diag(1, 1000)). Kills: `pinv` not passing rcond on to `pinv_factors`."""
+    J = np.diag([1.0, 1e-3])
+    np.testing.assert_array_equal(pinv(J, rcond=1e-2), np.diag([1.0, 0.0]))
+    np.testing.assert_allclose(pinv(J), np.diag([1.0, 1e3]), rtol=1e-12)

@@ -46,7 +46,20 @@ def test_lapack_failure_raises_like_numpy():
     J[3, 2] = np.nan  # LAPACK does not converge
     with pytest.raises(np.linalg.LinAlgError):
         np.linalg.svd(J, full_matrices=False)  # the behaviour thin_svd keeps
-    with pytest.raises(np.linalg.LinAlgError, match="SVD did not converge"):
+    with pytest.raises(np.linalg.LinAlgError, match=r"^SVD did not converge$"):  # numpy's own message, whole
+        thin_svd(J)
+
+
+@pytest.mark.filterwarnings("ignore:invalid value encountered")
+@pytest.mark.parametrize("shape", [(1, 3), (3, 1), (1, 1)])
+def test_lapack_failure_of_a_single_row_or_column_raises_like_numpy(shape):
+    """A one-row J has a 1×n Vᵀ and a one-column J a 1×1 Vᵀ: the failure test must read the one entry every
+    shape has. Kills: the NaN test on Vᵀ[1, 0] or Vᵀ[0, 1] (an IndexError instead of LinAlgError)."""
+    J = np.ones(shape)
+    J[0, 0] = np.nan
+    with pytest.raises(np.linalg.LinAlgError):
+        np.linalg.svd(J, full_matrices=False)
+    with pytest.raises(np.linalg.LinAlgError, match=r"^SVD did not converge$"):
         thin_svd(J)
 
 
