@@ -127,10 +127,13 @@ class ServoLoop:
         L = self.task.compute_jacobian(m)
         J = L if m.J_cam is None else L @ m.J_cam
         e = self.task.compute_error(m)
-        if m.occlusion is None:  # a custom controller written before occlusions existed keeps working
-            step = self.controller.compute(e, J, m.q, m.J_cam, m.proximity)
-        else:
-            step = self.controller.compute(e, J, m.q, m.J_cam, m.proximity, occlusion=m.occlusion)
+        try:
+            if m.occlusion is None:  # a custom controller written before occlusions existed keeps working
+                step = self.controller.compute(e, J, m.q, m.J_cam, m.proximity)
+            else:
+                step = self.controller.compute(e, J, m.q, m.J_cam, m.proximity, occlusion=m.occlusion)
+        except np.linalg.LinAlgError as exc:  # a J with NaN: LAPACK's SVD refuses it where a weight needs J⁺
+            return Stopped(k, f"non-finite task Jacobian at iteration {k} ({exc})")
         if k == 0:
             self._divergence_bound = self.divergence_factor * max(step.error_norm, 1e-3)
         time_s = k * self.dt_s

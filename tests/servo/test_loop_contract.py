@@ -146,3 +146,29 @@ def test_the_divergence_bound_scales_with_the_first_error(factor):
     traj = _loop(plant, ScriptedController(factor=factor), tolerance=1e-9).run()
     k = math.ceil(math.log(0.05 / 1e-4) / math.log(1.0 + factor))
     assert traj.stop_reason is not None and traj.stop_reason.startswith(f"diverged at iteration {k} ")
+
+
+class JacobianTurningNaN(IdentityTask):
+    """L = I, then NaN from iteration `nan_at` on (a broken plant or feature task)."""
+
+    def __init__(self, nan_at):
+        self.nan_at, self.k = nan_at, 0
+
+    def compute_jacobian(self, m):
+        self.k += 1
+        return np.eye(N) if self.k <= self.nan_at else np.full((N, N), np.nan)
+
+
+@pytest.mark.filterwarnings("ignore:invalid value encountered:RuntimeWarning")  # LAPACK's, on the NaN J
+@pytest.mark.parametrize("projector", [Projector.CLASSIC, Projector.SWITCHED])
+def test_a_nan_jacobian_stops_the_run_whatever_the_weights(projector):
+    """The loop's controller skips its input checks (they happen once, when the loop is built): a NaN J then
+    reaches LAPACK's SVD, which raises where a weight needs J⁺. That must be a safe stop with its reason, no
+    row and nothing applied, like a non-finite command (the weight-1 case, where no SVD runs)."""
+    plant = FakePlant(E0)
+    controller = RedundancyController(ControllerConfig(projector=projector, gain=0.5), check_inputs=False)
+    loop = ServoLoop(plant, controller, JacobianTurningNaN(nan_at=3), dt_s=1.0, max_iterations=100, tolerance=1e-3)
+    traj = loop.run()
+    assert traj.stop_reason == "non-finite task Jacobian at iteration 3 (SVD did not converge)"
+    assert len(traj) == 3 and len(plant.applied) == 3 and plant.halts == 1
+    assert not traj.converged
