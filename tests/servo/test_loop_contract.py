@@ -15,7 +15,7 @@ from vsredund.config import ControllerConfig, Projector
 from vsredund.control import ControlStep, DenseProjector, RedundancyController
 from vsredund.errors import ServoStop
 from vsredund.plant import Applied, Measurement, PlantInfo, PlantReport
-from vsredund.servo import ServoLoop
+from vsredund.servo import ServoLoop, Stopped
 
 N = 6
 
@@ -172,3 +172,8 @@ def test_a_nan_jacobian_stops_the_run_whatever_the_weights(projector):
     assert traj.stop_reason == "non-finite task Jacobian at iteration 3 (SVD did not converge)"
     assert len(traj) == 3 and len(plant.applied) == 3 and plant.halts == 1
     assert not traj.converged
+    # step(k) itself names its iteration (Kills: Stopped(None, …))
+    broken = ServoLoop(
+        FakePlant(E0), controller, JacobianTurningNaN(nan_at=0), dt_s=1.0, max_iterations=9, tolerance=1e-3
+    )
+    assert broken.step(5) == Stopped(5, "non-finite task Jacobian at iteration 5 (SVD did not converge)")
