@@ -6,9 +6,9 @@ the covering tests once per mutant).
     python tools/mutation.py --summary                # the per-module table of the last run, nothing re-run
 
 What is mutated and which tests run per mutant live in pyproject.toml [tool.mutmut]: control/, servo.py,
-trajectory.py, metrics.py and check/, against the fast tests of tests/control, tests/servo, tests/check and
-tests/scenarios/test_paper_claims.py (never a `slow` one, nor the multi-second ones that run the loop in
-another process). mutmut's stats run maps each function to the tests that execute it and a mutant runs only
+trajectory.py, metrics.py and check/, against the fast tests of tests/control, tests/servo, tests/check,
+tests/metrics and tests/scenarios/test_paper_claims.py (never a `slow` one, nor the multi-second ones that run
+the loop in another process). mutmut's stats run maps each function to the tests that execute it and a mutant runs only
 those, so a check/ mutant never runs a control property test. mutmut keeps its results in mutants/
 (git-ignored) and re-runs only mutants whose function changed. One worker, at low priority: the machines
 this runs on are shared. CI=1 selects the derandomised hypothesis profile (tests/conftest.py), so two runs
