@@ -171,7 +171,9 @@ class ServoLoop:
     ) -> str:
         """Which bound the command of iteration k broke, by how much, and the likely cause (computed only on
         the stop, so the guard itself costs two dot products per iteration)."""
-        v_mps, w_rad_s = float(np.linalg.norm(twist[:3])), float(np.linalg.norm(twist[3:]))
+        # hypot does not overflow where the squares do: a speed of 1e200 m/s is named as such, not as inf
+        vx, vy, vz, wx, wy, wz = twist.tolist()
+        v_mps, w_rad_s = math.hypot(vx, vy, vz), math.hypot(wx, wy, wz)
         if v_mps > self.max_command_linear_speed_mps:
             what = f"‖v‖ = {v_mps:.3g} m/s > {self.max_command_linear_speed_mps:g} m/s"
         elif w_rad_s > self.max_command_angular_speed_rad_s:

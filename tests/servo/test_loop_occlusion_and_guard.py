@@ -161,12 +161,13 @@ def test_an_angular_speed_along_y_or_z_alone_is_bounded():
         assert applied == 0
 
 
-@pytest.mark.filterwarnings("ignore:overflow encountered")  # the message's ‖v‖ overflows as well: "inf m/s"
+@pytest.mark.filterwarnings("error::RuntimeWarning")  # the message's ‖v‖ must not overflow either
 def test_a_finite_command_whose_square_overflows_is_a_runaway_not_a_non_finite_one():
     # v_x = 1e200 m/s is finite, v_x² overflows to inf: the command is finite, so it is the speed bound that
-    # stops it. Kills `step` 67 (`and` → `or`: any non-finite square taken for a non-finite command).
+    # stops it. Kills `step` 67 (`and` → `or`: any non-finite square taken for a non-finite command). The
+    # message names the speed itself (hypot), not "inf m/s".
     reason, applied = _reason([1e200, 0, 0, 0, 0, 0], max_command_linear_speed_mps=10.0)
-    assert reason is not None and reason.startswith("runaway command at iteration 0: ‖v‖ = ")
+    assert reason is not None and reason.startswith("runaway command at iteration 0: ‖v‖ = 1e+200 m/s > 10 m/s")
     assert applied == 0
 
 
