@@ -200,3 +200,11 @@ def test_a_saturated_free_camera_row_scales_the_secondary_twist():
     np.testing.assert_allclose(traj["secondary_ratio"][0], math.sqrt(2.0) / 2.0, rtol=1e-15)
     np.testing.assert_allclose(traj["secondary_fraction"][0], 0.5, rtol=1e-15)
     np.testing.assert_allclose(traj["g_norm"][0], 0.2, rtol=1e-15)
+
+
+def test_the_runaway_message_names_a_speed_along_z_alone():
+    # ‖(0, 0, 20)‖ = 20 m/s: every component enters the norm of the message. Kills `_runaway_reason` 8
+    # (hypot of v_x, v_y only, which would print 0 m/s).
+    reason, applied = _reason([0, 0, 20.0, 0, 0, 0], max_command_linear_speed_mps=10.0)
+    assert reason is not None and reason.startswith("runaway command at iteration 0: ‖v‖ = 20 m/s > 10 m/s")
+    assert applied == 0
