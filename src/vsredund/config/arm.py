@@ -10,30 +10,6 @@ from typing import ClassVar
 from vsredund.config.enums import Antialiasing, DesiredSource, FeatureSource, JointLimitTask, RobotMode
 from vsredund.config.fields import NON_NEGATIVE, POSITIVE, ConfigError, Range, Section, setting
 
-# Load-time bounds: beyond them the first iteration cannot be computed meaningfully (overflow, a projection
-# through the optical centre, a render the GL context cannot allocate), so the file is refused (exit 2).
-MAX_SIDE_M = 10.0
-MAX_DISTANCE_M = 100.0
-MAX_THETAU_DEG = 360.0
-MIN_DEPTH_M = 1e-3
-MAX_FOVY_DEG = 180.0
-MAX_IMAGE_PX = 4096
-# the trajectory is preallocated (about 0.5 kB a row): 10^6 rows, 11 h at dt = 0.04 s, stay within memory
-MAX_ITERATIONS = 1_000_000
-# Default convergence thresholds on ||e|| (normalised coordinates). Analytic features are exact, so 1e-4 is
-# the paper's; rendered corners carry ~0.1 px RMS detection error, 0.1 / 208 px of focal length = 5e-4 per
-# coordinate, sqrt(8) x 5e-4 = 1.4e-3 for the eight: 2e-3 is the smallest value they reach reliably (README).
-ANALYTIC_TOLERANCE = 1e-4
-RENDERED_TOLERANCE = 2e-3
-
-
-def _sci(value: float) -> str:
-    """1e-4 rather than 1e-04 or 0.0001, as the README writes tolerances."""
-    return f"{value:.0e}".replace("e-0", "e-")
-
-
-_POSE_BOUNDS = f" (tz >= {MIN_DEPTH_M * 1e3:g} mm, |t| <= {MAX_DISTANCE_M:g} m, |theta-u| <= {MAX_THETAU_DEG:g} deg)"
-
 __all__ = ["JointLimitsConfig", "RobotConfig", "VisionConfig"]
 
 

@@ -10,15 +10,25 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-import math
-import types
 import typing
 from collections.abc import Callable, Collection, Iterable, Mapping
 from dataclasses import dataclass, field
 from enum import Enum
 from typing import Any, ClassVar, NamedTuple, TypeVar
 
-from vsredund.errors import ScenarioError
+from vsredund.config.convert import (
+    ConfigError,
+    Vec6,
+    short,
+    strip_optional,
+    to_bool,
+    to_enum,
+    to_float,
+    to_int,
+    to_numbers,
+    to_str,
+    to_strings,
+)
 
 __all__ = [
     "NON_NEGATIVE",
@@ -33,12 +43,6 @@ __all__ = [
     "setting",
     "toml_key",
 ]
-
-Vec6 = tuple[float, float, float, float, float, float]  # (t [m], θu [deg]) or (v [m/s], ω [deg/s])
-
-
-class ConfigError(ScenarioError):
-    """A config value is refused; the message names the table and key (``[controller] gain ...``)."""
 
 
 @dataclass(frozen=True)
@@ -158,22 +162,9 @@ def _slots(cls: type[Section]) -> tuple[_Slot, ...]:
     )
 
 
-def _strip_optional(tp: Any) -> tuple[Any, bool]:
-    origin = typing.get_origin(tp)
-    if origin in (typing.Union, types.UnionType):
-        args = [a for a in typing.get_args(tp) if a is not type(None)]
-        if len(args) == 1 and len(typing.get_args(tp)) == 2:
-            return args[0], True
-    return tp, False
-
-
-def _finite_number(value: Any) -> bool:
-    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
-
-
 def type_text(tp: Any) -> str:
     """How a type reads in error messages and the README table."""
-    tp, _ = _strip_optional(tp)
+    tp, _ = strip_optional(tp)
     if isinstance(tp, type) and issubclass(tp, Enum):
         text = " | ".join(repr(m.value) for m in tp)
     elif tp is float:
@@ -201,7 +192,7 @@ def type_text(tp: Any) -> str:
 def _coercer(tp: Any) -> Callable[[str, Any], Any]:
     """The function that turns a value into what annotation `tp` wants (enum member, float, tuple) or raises a
     ConfigError naming `where`; chosen once per annotation, so checking a value does no type introspection."""
-    inner, optional = _strip_optional(tp)
+    inner, optional = strip_optional(tp)
     convert = _converter(inner)
     expected = type_text(inner)
 
@@ -218,63 +209,17 @@ def _coercer(tp: Any) -> Callable[[str, Any], Any]:
 def _converter(tp: Any) -> Callable[[str, Any], Any]:
     """The converter of a non-None value for the (non-optional) annotation `tp`."""
     if isinstance(tp, type) and issubclass(tp, Enum):
-        return functools.partial(_to_enum, tp)
-    simple = {str: _to_str, bool: _to_bool, int: _to_int, float: _to_float, tuple[str, ...]: _to_strings}
+        return functools.partial(to_enum, tp)
+    simple = {str: to_str, bool: to_bool, int: to_int, float: to_float, tuple[str, ...]: to_strings}
     if tp in simple:
         return simple[tp]
     if typing.get_origin(tp) is tuple and _section_items(tp) is not None:
         return functools.partial(_coerce_sections, _section_items(tp))
     if typing.get_origin(tp) is tuple:
-        return functools.partial(_to_numbers, tp == Vec6)
+        return functools.partial(to_numbers, tp == Vec6)
     if isinstance(tp, type) and issubclass(tp, Section):
         return functools.partial(_to_section, tp)
     raise TypeError(f"unsupported config type {tp!r}")  # a declaration bug, not user input
-
-
-def _to_enum(tp: type[Enum], where: str, value: Any) -> Any:
-    try:
-        return tp(value)
-    except ValueError:
-        choices = ", ".join(repr(m.value) for m in tp)
-        raise ConfigError(f"{where} = {value!r} is not one of {choices}") from None
-
-
-def _to_str(where: str, value: Any) -> str:
-    if not isinstance(value, str):
-        raise ConfigError(f"{where} must be a string, got {value!r}")
-    return value
-
-
-def _to_bool(where: str, value: Any) -> bool:
-    if not isinstance(value, bool):
-        raise ConfigError(f"{where} must be true or false, got {value!r}")
-    return value
-
-
-def _to_int(where: str, value: Any) -> int:
-    if isinstance(value, bool) or not isinstance(value, int):
-        raise ConfigError(f"{where} must be an integer, got {value!r}")
-    return value
-
-
-def _to_float(where: str, value: Any) -> float:
-    if not _finite_number(value):
-        raise ConfigError(f"{where} must be a finite number, got {value!r}")
-    return float(value)
-
-
-def _to_strings(where: str, value: Any) -> tuple[str, ...]:
-    if not isinstance(value, list | tuple) or not all(isinstance(v, str) for v in value):
-        raise ConfigError(f"{where} must be a list of strings, got {_short(value)}")
-    return tuple(value)
-
-
-def _to_numbers(six: bool, where: str, value: Any) -> tuple[float, ...]:
-    ok = isinstance(value, list | tuple) and all(_finite_number(v) for v in value)
-    if not ok or len(value) == 0 or (six and len(value) != 6):
-        what = "a list of 6 finite numbers" if six else "a non-empty list of finite numbers"
-        raise ConfigError(f"{where} must be {what}, got {_short(value)}")
-    return tuple(float(v) for v in value)
 
 
 def _to_section(tp: type[Section], where: str, value: Any) -> Any:
@@ -282,7 +227,7 @@ def _to_section(tp: type[Section], where: str, value: Any) -> Any:
         return value
     if isinstance(value, Mapping):
         return tp.from_mapping(value)
-    raise ConfigError(f"{where} must be a table, got {_short(value)}")
+    raise ConfigError(f"{where} must be a table, got {short(value)}")
 
 
 def _section_items(tp: Any) -> Any:
@@ -296,7 +241,7 @@ def _section_items(tp: Any) -> Any:
 def _coerce_sections(item: Any, where: str, value: Any) -> tuple[Any, ...]:
     """An array of tables as a tuple of validated sections; each error names the entry (``[[obstacles]] #2``)."""
     if not isinstance(value, list | tuple):
-        raise ConfigError(f"{where} must be an array of tables ([[{item.TABLE}]] entries), got {_short(value)}")
+        raise ConfigError(f"{where} must be an array of tables ([[{item.TABLE}]] entries), got {short(value)}")
     out = []
     for i, entry in enumerate(value):
         if isinstance(entry, item):
@@ -307,18 +252,13 @@ def _coerce_sections(item: Any, where: str, value: Any) -> tuple[Any, ...]:
             except ConfigError as exc:
                 raise ConfigError(f"{where} #{i}: {exc}") from None
         else:
-            raise ConfigError(f"{where} #{i} must be a table, got {_short(entry)}")
+            raise ConfigError(f"{where} #{i} must be a table, got {short(entry)}")
     return tuple(out)
 
 
 def _must(rng: Range, key: str) -> str:
     text = rng.text(key)
     return f"be {text}" if text[0] in "<>" else f"satisfy {text}"
-
-
-def _short(value: Any) -> str:
-    text = repr(value)
-    return text if len(text) <= 80 else text[:77] + "..."
 
 
 class Section:
@@ -432,7 +372,7 @@ def describe(cls: type[Section]) -> list[KeyDoc]:
     hints = _hints(cls)
     for f in _settings(cls):
         tp = hints[f.name]
-        inner, _ = _strip_optional(tp)
+        inner, _ = strip_optional(tp)
         if (isinstance(inner, type) and issubclass(inner, Section)) or _section_items(inner) is not None:
             continue
         if f.metadata.get("required"):
