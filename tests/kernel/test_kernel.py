@@ -25,35 +25,70 @@ def numpy_reference(scenario_name: str) -> Trajectory:
     return build_loop(load_scenario(scenario_paths()[scenario_name])).run()
 
 
-def _reproducible_rows(run: FreeCameraRun, reference: Trajectory) -> int:
-    """How many leading rows the reference itself reproduces to TOL when its start moves by one ulp.
+# The reference's own sensitivity to round-off: a one-ulp change of every pose entry, at every iteration, is
+# the size of the round-off one iteration of either engine makes, and a run that amplifies it (the norm law
+# near ‖e‖ = 0 in cases 1a and 2a, the instability the paper shows; the unstable equilibrium of
+# paper-degenerate-mean) amplifies the two engines' differences alike. Each element of the compiled run must
+# stay within TOL + MARGIN x the spread of these perturbed references around the reference. MARGIN covers an
+# engine whose per-iteration round-off is up to 64x a one-ulp state change (measured: the compiled engine
+# stays within 1.0x of the spread on AMD EPYC with OpenBLAS's Haswell, Sandybridge and Katmai kernels), so the
+# bound does not depend on which BLAS kernels the CPU gets.
+MARGIN = 64.0
+# Rows compared: while MARGIN x the spread is a small perturbation (≤ LINEAR, against features of order
+# 0.1-1); past it the run is in its chaotic tail, where no two implementations agree row by row.
+LINEAR = 1e-6
+PERTURBED_SEEDS = range(4)
 
-    The norm law near ‖e‖ = 0 (cases 1a, 2a: the instability the paper shows) amplifies round-off by orders
-    of magnitude per iteration, so no two implementations can agree there beyond the point where the
-    reference disagrees with itself; everywhere else this is every row.
-    """
+
+def _nudged_every_iteration(seed: int):
+    """FreeCamera.apply followed by a one-ulp step of each pose entry, up or down at random."""
+    from vsredund.sim.free_camera import FreeCamera
+
+    apply, rng = FreeCamera.apply, np.random.default_rng(seed)
+
+    def nudged(self, qdot, dt_s):
+        applied = apply(self, qdot, dt_s)
+        T = self.T_cam_target.copy()
+        up = rng.random((3, 4)) < 0.5
+        T[:3] = np.where(up, np.nextafter(T[:3], np.inf), np.nextafter(T[:3], -np.inf))
+        self.T_cam_target = T
+        return applied
+
+    return nudged
+
+
+def _round_off_spread(run: FreeCameraRun, reference: Trajectory, monkeypatch) -> np.ndarray:
+    """Element-wise max |perturbed − reference| over the rows all perturbed runs share: the start's position
+    nudged by one ulp either way, and each pose entry nudged by one ulp at every iteration (4 seeds)."""
     from vsredund.kernel import run_free_camera_numpy
+    from vsredund.sim.free_camera import FreeCamera
 
-    T = run.T_cam_target.copy()
-    T[:3, 3] = np.nextafter(T[:3, 3], np.inf)
-    nudged = run_free_camera_numpy(dataclasses.replace(run, T_cam_target=T))
-    rows = min(len(nudged), len(reference))
-    bad = np.flatnonzero(np.abs(nudged.data[:rows] - reference.data[:rows]).max(axis=1) > TOL)
-    return rows if bad.size == 0 else int(bad[0])
+    perturbed = []
+    for direction in (np.inf, -np.inf):
+        T = run.T_cam_target.copy()
+        T[:3, 3] = np.nextafter(T[:3, 3], direction)
+        perturbed.append(run_free_camera_numpy(dataclasses.replace(run, T_cam_target=T)))
+    for seed in PERTURBED_SEEDS:
+        with monkeypatch.context() as patch:
+            patch.setattr(FreeCamera, "apply", _nudged_every_iteration(seed))
+            perturbed.append(run_free_camera_numpy(run))
+    rows = min(len(reference), *(len(t) for t in perturbed))
+    return np.max([np.abs(t.data[:rows] - reference.data[:rows]) for t in perturbed], axis=0)
 
 
 @pytest.mark.parametrize("name", FREE_CAMERA)
-def test_compiled_free_camera_agrees_with_numpy(name):
+def test_compiled_free_camera_agrees_with_numpy(name, monkeypatch):
     reference = numpy_reference(name)
     run = free_camera_run(load_scenario(scenario_paths()[name]))
     compiled = run_free_camera_compiled(run)
     assert compiled.columns == column_names(8, None) == reference.columns
-    rows = _reproducible_rows(run, reference)
-    # paper-degenerate-mean sits on an unstable equilibrium for its 25 rows: its only motion is round-off
-    # growing ~1.5x per iteration, which a one-ulp nudge moves by more than TOL after 18 rows (measured)
-    least = 15 if name == "paper-degenerate-mean" else 150
-    assert rows >= least, f"{name}: the reference reproduces only {rows} rows under a one-ulp change"
-    np.testing.assert_allclose(compiled.data[:rows], reference.data[:rows], rtol=0, atol=TOL)
+    spread = _round_off_spread(run, reference, monkeypatch)
+    beyond = np.flatnonzero(MARGIN * spread.max(axis=1) > LINEAR)
+    rows = min(len(compiled), len(spread) if beyond.size == 0 else int(beyond[0]))
+    # not vacuous: every scenario's first 150 rows (all 25 of paper-degenerate-mean) stay in the linear regime
+    assert rows >= min(150, len(reference)), f"{name}: round-off leaves the linear regime at row {rows}"
+    excess = np.abs(compiled.data[:rows] - reference.data[:rows]) - (TOL + MARGIN * spread[:rows])
+    assert excess.max() <= 0, f"{name}: row {np.unravel_index(excess.argmax(), excess.shape)[0]} beyond the bound"
     if rows == len(reference):  # not chaotic: the whole run and its outcome agree
         assert len(compiled) == len(reference)
         assert (compiled.converged, compiled.stop_reason, compiled.events) == (
