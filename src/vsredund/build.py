@@ -257,7 +257,7 @@ def arm_start(scenario: Scenario) -> tuple[ArmKinematics, np.ndarray, np.ndarray
     """The arm's kinematics, its start configuration q_start [rad] and T_world_target (the scene at k = 0)."""
     from vsredund.robot.kinematics import ArmKinematics
 
-    kin = ArmKinematics(scenario.plant.value)
+    kin = ArmKinematics(scenario.plant.robot)
     pose = scenario.target.pose
     T_world_target = kin.description.T_world_target if pose is None else pose_from_vector(np.array(pose))
     return kin, _start_configuration(scenario, kin, T_world_target), T_world_target

@@ -18,6 +18,7 @@ _DATA = "data"
 _SCENARIOS = "scenarios"
 _MODELS = "models"
 ROBOT_FILE = "robot.toml"  # one per robot folder under models/
+DEFAULT_SCENE = "scene.xml"  # models/scene.xml: the environment of a robot folder without a scene.xml
 
 
 def package_dir() -> Path:
@@ -56,6 +57,11 @@ def models_dir() -> Path:
 def available_robots() -> list[str]:
     """Names of the bundled robots (each a folder of models/ holding robot.toml)."""
     return sorted(p.parent.name for p in models_dir().glob(f"*/{ROBOT_FILE}"))
+
+
+def default_scene() -> Path:
+    """``models/scene.xml``: floor, lights, target board and outside camera, for a robot without its own."""
+    return models_dir() / DEFAULT_SCENE
 
 
 def robot_file(name: str) -> Path:

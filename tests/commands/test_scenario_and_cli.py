@@ -55,7 +55,7 @@ def _write(tmp_path: Path, text: str) -> Path:
         ("side = 0.2", "side = 0.2\ncolour = 1", ["[target] colour", "unknown key"]),
         ("[secondary]", "[secondery]", ["unknown table [secondery]"]),
         ("start = [-0.1, 0.1, 1.0, 0, 0, 0]", "start = [1, 2]", ["[camera] start", "6 finite numbers"]),
-        ('plant = "free-camera"', 'plant = "kuka"', ["plant", "'panda'"]),
+        ('plant = "free-camera"', 'plant = "kuka"', ["plant", "bundled robot (panda, ur5, xarm7)"]),
         ("max_iterations = 600", "max_iterations = 1.5", ["max_iterations", "integer"]),
         ('name = "tmp"', "", ["name is required"]),
     ],

@@ -33,12 +33,13 @@ def test_bundled_scenarios_and_models_are_the_package_data():
     assert set(scenario_paths()) == {p.stem for p in (DATA / "scenarios").glob("*.toml")}
     assert resolve_scenario("paper-case2b") == DATA / "scenarios" / "paper-case2b.toml"
     assert resources.models_dir() == DATA / "models"
-    assert resources.available_robots() == ["panda", "ur5"]
+    assert resources.available_robots() == ["panda", "ur5", "xarm7"]
     assert load_description("ur5").scene_path == DATA / "models" / "ur5" / "scene.xml"
+    assert load_description("xarm7").scene_path == DATA / "models" / "scene.xml"  # no scene.xml: the shared one
 
 
 def test_unknown_robot_names_the_bundled_ones():
-    with pytest.raises(ModelError, match=r"unknown robot 'kuka'; available: panda, ur5"):
+    with pytest.raises(ModelError, match=r"unknown robot 'kuka'; available: panda, ur5, xarm7"):
         load_description("kuka")
 
 

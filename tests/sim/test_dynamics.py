@@ -51,10 +51,14 @@ def test_effort_limits_are_the_urdf_ones_read_by_pinocchio(pair) -> None:
 
 def test_applied_torques_never_exceed_the_limits_and_saturation_is_reported(pair) -> None:
     """A command far beyond what the motors can follow in one step: every physics step's motor torque stays
-    within ±τ_max, and the step says it saturated."""
+    within ±τ_max, and the step says it saturated. From rest the servo asks kv_i·q̇_cmd,i + g_i(q): a command of
+    2·τ_max,i/kv_i + |g_i|/kv_i, with kv_i = M_ii/τ at home, asks more than τ_max on every joint, whatever the
+    arm (5·q̇_max is not enough for the xArm 7's light wrist)."""
     arm, kin = pair
     arm.set_q(kin.q_home)
-    qdot_cmd = 5.0 * kin.qdot_max * np.where(np.arange(arm.n) % 2 == 0, 1.0, -1.0)
+    kv = np.diag(arm.joint_inertia()) / arm.servo_time_constant_s
+    demand = (2.0 * kin.tau_max + np.abs(kin.gravity_torque(kin.q_home))) / kv
+    qdot_cmd = np.maximum(5.0 * kin.qdot_max, demand) * np.where(np.arange(arm.n) % 2 == 0, 1.0, -1.0)
     saturated = np.zeros(arm.n, dtype=bool)
     for _ in range(20):  # one physics step per call, so each step's forces can be read
         result = arm.step_dynamic(qdot_cmd, arm.physics_dt_s, kin.gravity_torque)
@@ -158,8 +162,9 @@ def test_servos_track_at_random_configurations(pair) -> None:
     """Gains recomputed from M(q). Diagonal servos on a coupled inertia: the velocity error decays as
     exp(−t·M⁻¹Kv), whose slowest mode is τ/λmin(M⁻¹·diag M), not τ. Over random configurations it stays
     below half a control period (measured over 100: 16.5 ms Panda, 11.0 ms UR5, for τ = 5 ms), so a
-    velocity step from rest is mostly tracked after one period (worst residual measured: 21 % Panda,
-    4 % UR5) and the gains follow the configuration."""
+    velocity step from rest is mostly tracked after one period, and the gains follow the configuration.
+    Bound: ½ eᵀMe decays at least at rate 2μ, μ = λmin(M⁻¹Kv) = 1/slowest (d/dt ½ eᵀMe = −eᵀKv e), so
+    ‖e(T)‖ ≤ √cond(M) · exp(−μT) · ‖e(0)‖ (worst measured: 9 % of it on the Panda, 7 % UR5, 4 % xArm 7)."""
     arm, kin = pair
     qdot_cmd = 0.03 * kin.qdot_max * np.where(np.arange(arm.n) % 2 == 0, 1.0, -1.0)
     gains = []
@@ -171,7 +176,9 @@ def test_servos_track_at_random_configurations(pair) -> None:
         result = arm.step_dynamic(qdot_cmd, 0.04, kin.gravity_torque)
         gains.append(arm.kv.copy())
         # (no saturation check: stretched out, g(q) alone brings the Panda's shoulder near its 87 N·m)
-        assert np.max(np.abs(result.qdot - qdot_cmd)) < 0.25 * np.max(np.abs(qdot_cmd))
+        eig_M = np.linalg.eigvalsh(M)
+        bound = np.sqrt(eig_M[-1] / eig_M[0]) * np.exp(-0.04 / slowest_s) * np.linalg.norm(qdot_cmd)
+        assert np.linalg.norm(result.qdot - qdot_cmd) < bound
     assert np.ptp(np.array(gains)[:, 0]) > 0  # the first joint's inertia changes with the configuration
     arm.set_q(kin.q_home)
 

@@ -27,7 +27,7 @@ def _cmd_render(args: argparse.Namespace) -> int:
     _, q_start, T_world_target = arm_start(scenario)  # the start configuration exactly as `run` solves it
     cam = scenario.camera
     paths = render_views(
-        scenario.plant.value,
+        scenario.plant.robot,
         q_start,
         T_world_target,
         scenario.target.side_m,

@@ -12,7 +12,6 @@ from vsredund.config.enums import (
     JointLimitTask,
     Law,
     ObstacleShape,
-    PlantKind,
     Projector,
     RobotMode,
     Switch,
@@ -26,6 +25,7 @@ from vsredund.config.loader import (
     scenario_paths,
     scenarios_dir,
 )
+from vsredund.config.plant import FREE_CAMERA, PlantRef
 from vsredund.config.sections import (
     CameraConfig,
     ControllerConfig,
@@ -42,6 +42,7 @@ from vsredund.config.sections import (
 )
 
 __all__ = [
+    "FREE_CAMERA",
     "TABLES",
     "Antialiasing",
     "CameraConfig",
@@ -59,7 +60,7 @@ __all__ = [
     "ObstacleShape",
     "OccluderConfig",
     "OcclusionAvoidanceConfig",
-    "PlantKind",
+    "PlantRef",
     "Projector",
     "RobotConfig",
     "RobotMode",

@@ -13,21 +13,10 @@ __all__ = [
     "JointLimitTask",
     "Law",
     "ObstacleShape",
-    "PlantKind",
     "Projector",
     "RobotMode",
     "Switch",
 ]
-
-
-class PlantKind(StrEnum):
-    FREE_CAMERA = "free-camera"
-    PANDA = "panda"
-    UR5 = "ur5"
-
-    @property
-    def is_arm(self) -> bool:
-        return self is not PlantKind.FREE_CAMERA
 
 
 class Law(StrEnum):

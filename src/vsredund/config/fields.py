@@ -29,6 +29,7 @@ from vsredund.config.convert import (
     to_str,
     to_strings,
 )
+from vsredund.config.plant import PlantRef, to_plant
 
 __all__ = [
     "NON_NEGATIVE",
@@ -167,6 +168,8 @@ def type_text(tp: Any) -> str:
     tp, _ = strip_optional(tp)
     if isinstance(tp, type) and issubclass(tp, Enum):
         text = " | ".join(repr(m.value) for m in tp)
+    elif tp is PlantRef:
+        text = "'free-camera' | robot name | robot folder path"
     elif tp is float:
         text = "number"
     elif tp is int:
@@ -210,6 +213,8 @@ def _converter(tp: Any) -> Callable[[str, Any], Any]:
     """The converter of a non-None value for the (non-optional) annotation `tp`."""
     if isinstance(tp, type) and issubclass(tp, Enum):
         return functools.partial(to_enum, tp)
+    if tp is PlantRef:
+        return to_plant
     simple = {str: to_str, bool: to_bool, int: to_int, float: to_float, tuple[str, ...]: to_strings}
     if tp in simple:
         return simple[tp]

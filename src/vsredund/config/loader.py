@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from vsredund.config.fields import ConfigError
+from vsredund.config.plant import ARM_ONLY, FREE_CAMERA, looks_like_path
 from vsredund.config.sections import Scenario
 from vsredund.errors import ScenarioError
 from vsredund.resources import bundled_scenario_paths, bundled_scenarios_dir
@@ -47,10 +48,14 @@ def parse_scenario(raw: dict[str, Any], source: str, path: Path | None = None) -
             if isinstance(value, dict) and table not in TABLES:
                 known = ", ".join(f"[{t}]" for t in TABLES)
                 raise ConfigError(f"unknown table [{table}] (known tables: {known})")
-        if raw.get("plant") == "free-camera":
+        plant = raw.get("plant")
+        if plant == FREE_CAMERA:
             for table in _ARM_TABLES:  # even with default values: a table that is given must act
                 if table in raw:
-                    raise ConfigError(f"[{table}] only applies to arm plants (panda, ur5), not to free-camera")
+                    raise ConfigError(f"[{table}] {ARM_ONLY}")
+        elif path is not None and isinstance(plant, str) and looks_like_path(plant):
+            # a robot folder is relative to the scenario file, so a scenario and its robot move together
+            raw = {**raw, "plant": str(path.parent / Path(plant).expanduser())}
         scenario: Scenario = Scenario.from_mapping(raw, path=path)
     except ConfigError as exc:
         raise ScenarioError(f"{source}: {exc}") from None

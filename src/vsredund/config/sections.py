@@ -40,11 +40,11 @@ from vsredund.config.enums import (
     FeatureSource,
     GainSchedule,
     Law,
-    PlantKind,
     Projector,
     Switch,
 )
 from vsredund.config.fields import NON_NEGATIVE, POSITIVE, ConfigError, Range, Section, Vec6, internal, setting
+from vsredund.config.plant import ARM_ONLY, PlantRef
 
 # Load-time bounds: beyond them the first iteration cannot be computed meaningfully (overflow, a projection
 # through the optical centre, a render the GL context cannot allocate), so the file is refused (exit 2).
@@ -199,9 +199,6 @@ class SecondaryConfig(Section):
         return None if v is None else (*v[:3], *np.deg2rad(v[3:]).tolist())
 
 
-_ARM_ONLY = "only applies to arm plants (panda, ur5), not to free-camera"
-
-
 def _check_pose(section: Section, key: str, pose: Vec6) -> None:
     """Bounds that keep the first iteration computable: a pose farther than MAX_DISTANCE_M or a rotation
     vector longer than MAX_THETAU_DEG is a typo, not an experiment (and its squares overflow)."""
@@ -228,7 +225,9 @@ class Scenario(Section):
 
     TABLE = ""
     name: str = setting(None, "scenario name (the file stem by convention)", required=True)
-    plant: PlantKind = setting(None, "what is servoed", required=True)
+    plant: PlantRef = setting(
+        None, "what is servoed: the free camera, a bundled robot, or a robot folder (robot.toml)", required=True
+    )
     camera: CameraConfig = setting(None, "start and goal", required=True)
     description: str = setting("", "one line shown by `vsredund list`")
     dt_s: float = setting(0.04, "control period", key="dt", unit="s", valid=DT_RANGE_S)
@@ -279,9 +278,9 @@ class Scenario(Section):
                 ("vision", self.vision, _VISION_DEFAULT),
             ):
                 if section != default:
-                    raise ConfigError(f"[{table}] {_ARM_ONLY}")
+                    raise ConfigError(f"[{table}] {ARM_ONLY}")
             if self.max_command_joint_speed != _JOINT_SPEED_DEFAULT:
-                raise ConfigError(f"max_command_joint_speed {_ARM_ONLY}")
+                raise ConfigError(f"max_command_joint_speed {ARM_ONLY}")
             for where, value in (
                 ("[secondary] joint_velocity", self.secondary.joint_velocity),
                 ("[target] pose", self.target.pose),
@@ -292,7 +291,7 @@ class Scenario(Section):
                 ("[occlusion_avoidance]", self.occlusion_avoidance),
             ):
                 if value is not None:
-                    raise ConfigError(f"{where} {_ARM_ONLY}")
+                    raise ConfigError(f"{where} {ARM_ONLY}")
         if self.obstacle_avoidance is not None and not self.obstacles:
             raise ConfigError("[obstacle_avoidance] needs at least one [[obstacles]] entry to avoid")
         if self.occluder is not None and self.vision.occluder_at_s is not None:

@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vsredund.errors import ModelError
-from vsredund.robot.paths import example_robot_data_dir, robot_file
+from vsredund.robot.paths import default_scene, example_robot_data_dir, robot_file
 from vsredund.spatial import pose_from_vector
 
 
@@ -34,6 +34,9 @@ class RobotDescription:
     q_home: NDArray[np.float64]  # [rad], camera looking at the default target
     T_world_target: NDArray[np.float64]  # default target board pose
     target_side_m: float  # default side of the black square
+    # the arm's joint-velocity interface overcomes the URDF's joint damping and dry friction itself (as a real
+    # servo with integral action does), so the simulated servo does not meet them: MuJoCo gets them as 0
+    servo_compensates_friction: bool = False
 
 
 def load_description(name_or_path: str | Path) -> RobotDescription:
@@ -51,10 +54,16 @@ def load_description(name_or_path: str | Path) -> RobotDescription:
         raise ModelError(f"{path}: not valid TOML: {exc}") from exc
     r = _Reader(path, doc)
 
-    urdf_path = example_robot_data_dir() / r.string("urdf")
-    if not urdf_path.is_file():
-        raise ModelError(f"{path}: key 'urdf': {urdf_path} does not exist in example-robot-data")
-    scene_path = path.parent / r.string("scene")
+    urdf = r.string("urdf")
+    # a URDF of the robot's own folder, else one of example-robot-data (whose meshes it then uses in place)
+    urdf_path = next((p for p in (path.parent / urdf, example_robot_data_dir() / urdf) if p.is_file()), None)
+    if urdf_path is None:
+        raise ModelError(
+            f"{path}: key 'urdf': {urdf!r} is neither in the robot's folder {path.parent} nor in "
+            f"example-robot-data ({example_robot_data_dir()})"
+        )
+    # scene.xml is optional: without it the robot stands in the shared environment (floor, lights, board)
+    scene_path = path.parent / r.string("scene") if r.has("scene") else default_scene()
     if not scene_path.is_file():
         raise ModelError(f"{path}: key 'scene': {scene_path} does not exist")
     locked = r.table("locked_joints")
@@ -74,6 +83,9 @@ def load_description(name_or_path: str | Path) -> RobotDescription:
         q_home=r.vector("home.q_rad"),
         T_world_target=pose_from_vector(r.vector("target.pose", 6)),
         target_side_m=r.positive("target.side_m"),
+        servo_compensates_friction=r.boolean("servo_compensates_friction")
+        if r.has("servo_compensates_friction")
+        else False,
     )
 
 
@@ -94,6 +106,13 @@ class _Reader:
     def _fail(self, key: str, expected: str, value: Any) -> ModelError:
         return ModelError(f"{self._path}: key {key!r}: expected {expected}, got {value!r}")
 
+    def has(self, key: str) -> bool:
+        try:
+            self._get(key)
+        except ModelError:
+            return False
+        return True
+
     def string(self, key: str) -> str:
         value = self._get(key)
         if not isinstance(value, str) or not value:
@@ -112,6 +131,12 @@ class _Reader:
         if not ok or (size is not None and len(value) != size) or not np.all(np.isfinite(value)):
             raise self._fail(key, f"a list of {size or 'some'} finite numbers", value)
         return np.array(value, dtype=np.float64)
+
+    def boolean(self, key: str) -> bool:
+        value = self._get(key)
+        if not isinstance(value, bool):
+            raise self._fail(key, "true or false", value)
+        return value
 
     def positive(self, key: str) -> float:
         value = self._get(key)

@@ -12,9 +12,16 @@ from functools import cache
 from pathlib import Path
 
 from vsredund.errors import ModelError
-from vsredund.resources import available_robots, models_dir, robot_file
+from vsredund.resources import available_robots, default_scene, models_dir, robot_file
 
-__all__ = ["URDF_PACKAGE_PREFIX", "available_robots", "example_robot_data_dir", "models_dir", "robot_file"]
+__all__ = [
+    "URDF_PACKAGE_PREFIX",
+    "available_robots",
+    "default_scene",
+    "example_robot_data_dir",
+    "models_dir",
+    "robot_file",
+]
 
 # example-robot-data ≥ 4 is a cmeel wheel: its data sits under <site-packages>/cmeel.prefix/share/.
 _ERD_DISTRIBUTION = "example-robot-data"

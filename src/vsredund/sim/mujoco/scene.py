@@ -196,12 +196,17 @@ def _add_obstacle(scene: mujoco.MjSpec, index: int, obstacle: ObstacleGeom) -> N
 
 
 def _robot_spec(desc: RobotDescription) -> mujoco.MjSpec:
-    """The URDF as an MjSpec: package:// paths resolved in place, .dae visuals dropped (MuJoCo cannot read
-    them; the stl collision meshes are drawn instead), fixed links kept as bodies (the flange must survive).
+    """The URDF as an MjSpec: package:// paths resolved in place, relative ones from the URDF's folder, .dae
+    visuals dropped (MuJoCo cannot read them; the stl collision meshes are drawn instead), fixed links kept as
+    bodies (the flange must survive).
     """
     text = desc.urdf_path.read_text()
     text = text.replace(URDF_PACKAGE_PREFIX, f"{example_robot_data_dir()}/")
-    mujoco_ext = '<mujoco><compiler fusestatic="false" discardvisual="true" strippath="false"/></mujoco>'
+    # meshdir: a robot folder's own URDF may name its meshes relative to itself (the string has no file)
+    mujoco_ext = (
+        f'<mujoco><compiler fusestatic="false" discardvisual="true" strippath="false" '
+        f'meshdir="{desc.urdf_path.parent}/"/></mujoco>'
+    )
     text, count = re.subn(r"(<robot\b[^>]*>)", rf"\1{mujoco_ext}", text, count=1)
     if count != 1:
         raise ModelError(f"{desc.urdf_path}: no <robot> element")
@@ -211,6 +216,10 @@ def _robot_spec(desc: RobotDescription) -> mujoco.MjSpec:
         raise ModelError(f"MuJoCo cannot parse {desc.urdf_path}: {exc}") from exc
     for name, value in desc.locked_joints:
         _weld_joint(spec, desc, name, value)
+    if desc.servo_compensates_friction:  # robot.toml: the joint-velocity interface cancels them
+        for joint in spec.joints:
+            joint.damping[:] = 0.0
+            joint.frictionloss = 0.0
     return spec
 
 
