@@ -134,6 +134,7 @@ def _servo_loop(
     Z_star: np.ndarray,
     tasks: list[SecondaryTask],
     extra_metrics: dict[str, float] | None = None,
+    kinematics: ArmKinematics | None = None,
 ) -> ServoLoop:
     """The loop settings every plant shares."""
     jl, ctrl = scenario.joint_limits, scenario.controller
@@ -158,6 +159,7 @@ def _servo_loop(
         max_command_angular_speed_rad_s=scenario.max_command_angular_speed_rad,
         max_command_joint_speed_rad_s=scenario.max_command_joint_speed,
         goal_depths_m=Z_star,
+        kinematics=kinematics,
         band_rho=None if jl is None else jl.rho,  # for metrics.band_iterations
         extra_metrics={} if extra_metrics is None else extra_metrics,
     )
@@ -319,7 +321,7 @@ def build_arm_loop(scenario: Scenario) -> ServoLoop:
     )
     pool.give_back_when_collected(plant, sim)  # the plant owns the arm for this run
     tasks = secondary_tasks(scenario, kin.q_min, kin.q_max)
-    return _servo_loop(scenario, plant, s_star, Z_star, tasks, extra_metrics)
+    return _servo_loop(scenario, plant, s_star, Z_star, tasks, extra_metrics, kin)
 
 
 def _obstacle_geoms(scenario: Scenario) -> list[ObstacleGeom]:

@@ -24,3 +24,9 @@ class ServoStop(VsredundError):
     def __init__(self, reason: str) -> None:
         super().__init__(reason)
         self.reason = reason
+
+
+class PartError(VsredundError):
+    """A part of the loop (a feature task, a secondary task, a controller: often a user's plug-in) raised or
+    returned values of the wrong shape; the message names the part and the shapes. The loop stops the run on
+    it with that reason (the part's own exception, if any, is the ``__cause__``)."""

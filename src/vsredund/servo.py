@@ -11,17 +11,20 @@ trajectory recorder (columns by name) and to the observers, and returns the :cla
 from __future__ import annotations
 
 import math
+import sys
+import traceback
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from enum import Enum
-from typing import NamedTuple, Protocol
+from typing import Any, NamedTuple, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
+from vsredund.control.context import Context
 from vsredund.control.controller import ControlStep
-from vsredund.control.secondary import Proximity, SecondaryTask
-from vsredund.errors import ServoStop
+from vsredund.control.secondary import SecondaryTask
+from vsredund.errors import PartError, ServoStop
 from vsredund.metrics import RowSummary
 from vsredund.plant import Applied, Measurement, Plant, PlantInfo
 from vsredund.trajectory import RowSink, Trajectory, TrajectoryRecorder, column_names
@@ -36,15 +39,7 @@ class Controller(Protocol):
 
     tasks: Sequence[SecondaryTask]
 
-    def compute(
-        self,
-        e: NDArray[np.float64],
-        J: NDArray[np.float64],
-        q: NDArray[np.float64] | None = None,
-        J_cam: NDArray[np.float64] | None = None,
-        proximity: Proximity | None = None,
-        occlusion: Proximity | None = None,
-    ) -> ControlStep: ...
+    def compute(self, e: NDArray[np.float64], J: NDArray[np.float64], ctx: Context) -> ControlStep: ...
 
 
 class Outcome(Enum):
@@ -100,6 +95,7 @@ class ServoLoop:
     divergence_factor: float = 50.0  # stop as diverged once ‖e‖ > factor × max(‖e_0‖, 1e-3)
     observers: list[ServoObserver] = field(default_factory=list)
     goal_depths_m: NDArray[np.float64] | None = None  # Z* of the goal, for the runaway guard's diagnosis
+    kinematics: Any = None  # the arm's kinematics, handed to every part in the Context (None: free camera)
     band_rho: float | None = None  # the joint-limit activation band, for the band metrics
     extra_metrics: dict[str, float] = field(default_factory=dict)  # run-level facts (e.g. taught_error_px)
     # runaway guard: a command beyond these is physically absurd and stops the run (inf: no guard)
@@ -116,6 +112,15 @@ class ServoLoop:
         # squared bounds, so that the per-iteration test is two dot products and no square root
         self._v2_bound = self.max_command_linear_speed_mps**2
         self._w2_bound = self.max_command_angular_speed_rad_s**2
+        self._expect_shapes(self.plant.info())
+
+    def _expect_shapes(self, info: PlantInfo) -> None:
+        """The shapes the task declares (k features, L k×6) and the plant's n: checked at every iteration, so
+        a plug-in returning anything else stops the run with its name instead of failing deep in the algebra
+        (again at run(): the task or controller may have been replaced since the loop was built)."""
+        n_features = self.task.s_star.shape[0]
+        self._e_shape, self._L_shape = (n_features,), (n_features, 6)
+        self._qdot_shape = (info.n_dof,)
 
     def step(self, k: int) -> Iteration | Stopped:
         """One iteration: measure, compute, then apply — or stop, recording why."""
@@ -124,16 +129,28 @@ class ServoLoop:
             m = plant.measure()
         except ServoStop as stop:
             return Stopped(k, f"{stop.reason} at iteration {k}")
-        L = self.task.compute_jacobian(m)
-        J = L if m.J_cam is None else L @ m.J_cam
-        e = self.task.compute_error(m)
+        ctx = Context(m, self.kinematics, k, self.dt_s)
+        task = self.task
         try:
-            if m.occlusion is None:  # a custom controller written before occlusions existed keeps working
-                step = self.controller.compute(e, J, m.q, m.J_cam, m.proximity)
-            else:
-                step = self.controller.compute(e, J, m.q, m.J_cam, m.proximity, occlusion=m.occlusion)
+            L = task.compute_jacobian(ctx)
+            e = task.compute_error(ctx)
+        except Exception as exc:  # a user's feature task: stop with its name (the traceback goes to stderr)
+            return _part_failed(k, f"feature task {type(task).__name__} raised {type(exc).__name__}: {exc}", exc)
+        if e.shape != self._e_shape or L.shape != self._L_shape:
+            return Stopped(k, f"{_shapes(task, e, L, self._e_shape)} at iteration {k}")
+        J = L if m.J_cam is None else L @ m.J_cam
+        try:
+            step = self.controller.compute(e, J, ctx)
         except np.linalg.LinAlgError as exc:  # a J with NaN: LAPACK's SVD refuses it where a weight needs J⁺
             return Stopped(k, f"non-finite task Jacobian at iteration {k} ({exc})")
+        except PartError as exc:  # a secondary task raised or returned the wrong shape
+            return _part_failed(k, str(exc), exc.__cause__)
+        except Exception as exc:  # a user's controller
+            name = type(self.controller).__name__
+            return _part_failed(k, f"controller {name} raised {type(exc).__name__}: {exc}", exc)
+        if step.qdot.shape != self._qdot_shape:
+            shape = self._qdot_shape
+            return Stopped(k, f"controller returned q̇ of shape {step.qdot.shape}, expected {shape} at iteration {k}")
         if k == 0:
             self._divergence_bound = self.divergence_factor * max(step.error_norm, 1e-3)
         time_s = k * self.dt_s
@@ -215,6 +232,7 @@ class ServoLoop:
 
     def run(self) -> Trajectory:
         info = self.plant.info()
+        self._expect_shapes(info)
         n_features = self.task.s_star.shape[0]
         sink = self.row_sink
         summary = None
@@ -286,6 +304,22 @@ class ServoLoop:
 
 
 _DEGENERATE_DEPTH_M = 0.01  # a point closer than 1 cm to the camera plane: no bundled scenario comes near
+
+
+def _part_failed(k: int, what: str, exc: BaseException | None) -> Stopped:
+    """A part raised: the run stops with its name and message as the reason; the traceback, which only the
+    part's author can read, goes to stderr (outputs are still written by the caller, as for any stop)."""
+    if exc is not None:
+        traceback.print_exception(exc, file=sys.stderr)
+    return Stopped(k, f"{what} at iteration {k}")
+
+
+def _shapes(task: FeatureTask, e: NDArray[np.float64], L: NDArray[np.float64], e_shape: tuple[int, ...]) -> str:
+    k = e_shape[0]
+    return (
+        f"feature task {type(task).__name__} returned e of shape {e.shape} and L of shape {L.shape}, expected "
+        f"({k},) and ({k}, 6) (its s* has {k} features)"
+    )
 
 
 def _twists(

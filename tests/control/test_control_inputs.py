@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pytest
 
-from vsredund.control import ControllerConfig, GainSchedule, Law, Projector, RedundancyController, pinv
+from vsredund.control import Context, ControllerConfig, GainSchedule, Law, Projector, RedundancyController, pinv
 from vsredund.control.linalg import as_matrix, as_vector
 from vsredund.control.projectors import norm_denominator
 from vsredund.control.secondary import Proximity, TaskContext
@@ -127,10 +127,11 @@ def test_tasks_see_this_iterations_context(with_q):
     q, J_cam = rng.normal(size=7), rng.normal(size=(6, 7))
     task = RecordingTask(rng.normal(size=7))
     cfg = ControllerConfig(law="blend", projector="switched", e0=0.1, e1=10.0)
-    step = RedundancyController(cfg, [task]).compute(e, J, q if with_q else None, J_cam)
+    context = Context.of(q=q if with_q else None, J_cam=J_cam, T_cam_target=np.eye(4))
+    step = RedundancyController(cfg, [task]).compute(e, J, context)
     (ctx,) = task.seen
     np.testing.assert_array_equal(ctx.q, q if with_q else np.zeros(7))
-    assert ctx.J_cam is J_cam
+    assert ctx.J_cam is J_cam and ctx.context is context  # the whole iteration: poses, kinematics, k, dt
     np.testing.assert_array_equal(ctx.qdot_main, step.qdot_main)
     np.testing.assert_array_equal(ctx.projector, step.projector)
     np.testing.assert_array_equal(step.g, task.g)
@@ -174,7 +175,7 @@ def test_tasks_see_the_plants_proximity_and_occlusion():
     near = Proximity(np.array([0.2]), rng.normal(size=(1, 7)), np.zeros(1), ("link / obstacle #1",))
     margins = Proximity(np.array([30.0, 12.0]), rng.normal(size=(2, 7)), np.zeros(2))
     task = RecordingTask(np.zeros(7))
-    RedundancyController(ControllerConfig(), [task]).compute(e, J, None, None, near, occlusion=margins)
+    RedundancyController(ControllerConfig(), [task]).compute(e, J, Context.of(proximity=near, occlusion=margins))
     (ctx,) = task.seen
     assert ctx.proximity is near and ctx.occlusion is margins
 

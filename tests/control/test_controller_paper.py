@@ -22,7 +22,15 @@ from control_strategies import jacobians
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from vsredund.control import ConstantTwist, ControllerConfig, GainSchedule, Law, Projector, RedundancyController
+from vsredund.control import (
+    ConstantTwist,
+    Context,
+    ControllerConfig,
+    GainSchedule,
+    Law,
+    Projector,
+    RedundancyController,
+)
 
 E0, E1 = 0.1, 0.3
 GAIN0 = 0.7
@@ -84,7 +92,7 @@ def test_compute_matches_the_paper(law, projector, schedule, kj, error_norm, see
     cfg = ControllerConfig(
         law=str(law), projector=str(projector), gain=GAIN0, gain_schedule=str(schedule), e0=E0, e1=E1
     )
-    step = RedundancyController(cfg, [ConstantTwist(twist)]).compute(e, kj.J, np.zeros(n), J_cam)
+    step = RedundancyController(cfg, [ConstantTwist(twist)]).compute(e, kj.J, Context.of(q=np.zeros(n), J_cam=J_cam))
     qdot, q_main, P, gain = paper_command(law, projector, schedule, e, kj.J, kj.pinv(), g)
 
     assert not step.degenerate  # a random e has a cosine ≈ 1/√8 with range(J), far from the 1e-8 kernel test

@@ -54,10 +54,10 @@ class FakePlant:
 class IdentityTask:
     s_star = np.zeros(N)
 
-    def compute_error(self, m):
-        return m.s - self.s_star
+    def compute_error(self, ctx):
+        return ctx.measurement.s - self.s_star
 
-    def compute_jacobian(self, m):
+    def compute_jacobian(self, ctx):
         return np.eye(N)
 
 
@@ -69,7 +69,7 @@ class ScriptedController:
     def __init__(self, factor, nan_at=None):
         self.factor, self.nan_at, self.k = factor, nan_at, 0
 
-    def compute(self, e, J, q=None, J_cam=None, proximity=None):
+    def compute(self, e, J, ctx):
         qdot = self.factor * e if self.nan_at is None or self.k < self.nan_at else np.full(N, np.nan)
         self.k += 1
         zero = np.zeros(N)
@@ -154,7 +154,7 @@ class JacobianTurningNaN(IdentityTask):
     def __init__(self, nan_at):
         self.nan_at, self.k = nan_at, 0
 
-    def compute_jacobian(self, m):
+    def compute_jacobian(self, ctx):
         self.k += 1
         return np.eye(N) if self.k <= self.nan_at else np.full((N, N), np.nan)
 

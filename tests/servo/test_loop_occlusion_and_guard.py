@@ -19,7 +19,6 @@ from vsredund.servo import ServoLoop
 from vsredund.trajectory import OCCLUSION_MARGIN
 
 N = 6
-NOT_PASSED = "not passed"  # what the spy records for an argument the loop did not give
 
 
 class Plant:
@@ -77,10 +76,10 @@ class Task:
     s_star = np.zeros(N)
     L = np.diag(np.arange(1.0, N + 1))
 
-    def compute_error(self, m):
-        return m.s - self.s_star
+    def compute_error(self, ctx):
+        return ctx.measurement.s - self.s_star
 
-    def compute_jacobian(self, m):
+    def compute_jacobian(self, ctx):
         return self.L
 
 
@@ -93,8 +92,8 @@ class Spy:
         self.tasks = () if g is None else ("a task",)
         self.calls = []
 
-    def compute(self, e, J, q=NOT_PASSED, J_cam=NOT_PASSED, proximity=NOT_PASSED, occlusion=NOT_PASSED):
-        self.calls.append((e, J, q, J_cam, proximity, occlusion))
+    def compute(self, e, J, ctx):
+        self.calls.append((e, J, ctx))
         main = -0.5 * e + self.extra
         norm = float(np.linalg.norm(e))
         return ControlStep(main + self.secondary, main, self.secondary, self.g, DenseProjector(np.eye(N)), norm,
@@ -119,14 +118,16 @@ def test_with_an_occluder_in_view_the_controller_gets_every_measurement_and_the_
     plant = Plant(E0, J_cam=J_cam, occlusions=[margins, None])
     spy = Spy()
     traj = _loop(plant, spy, max_iterations=2).run()
-    # Kills `ServoLoop.step` 27–39: the occlusion branch's compute() not called, an argument None, dropped
-    # (the rest shifted into its place) or the occlusion not passed. J = L·J_cam = 2L by hand.
-    (e0, J0, q0, J_cam0, prox0, occ0), (_, _, _, _, _, occ1) = spy.calls
+    # The controller gets the iteration's whole measurement in its context (and k, dt): the occlusion margins
+    # while in view, None after. J = L·J_cam = 2L by hand.
+    (e0, J0, ctx0), (_, _, ctx1) = spy.calls
     np.testing.assert_array_equal(e0, E0)
     np.testing.assert_array_equal(J0, 2.0 * Task.L)
-    np.testing.assert_array_equal(q0, 0.1 + np.array(E0))
-    assert J_cam0 is J_cam and prox0 is plant.measured[0].proximity and occ0 is margins
-    assert occ1 == NOT_PASSED  # no occluder in view: the call a controller without `occlusion` accepts
+    np.testing.assert_array_equal(ctx0.q, 0.1 + np.array(E0))
+    assert ctx0.measurement is plant.measured[0] and ctx1.measurement is plant.measured[1]
+    assert ctx0.J_cam is J_cam and ctx0.proximity is plant.measured[0].proximity and ctx0.occlusion is margins
+    assert ctx1.occlusion is None  # no occluder in view
+    assert (ctx0.k, ctx1.k, ctx0.dt_s) == (0, 1, 1.0) and ctx0.kinematics is None
     # The margin column: the smallest margin, 1.5 px, then NaN while not in view. Kills `column_names` 16 (the
     # column unnamed), `TrajectoryRecorder.__init__` 5, 8 (built without the occluder), 90, 91 (its column not
     # looked up), `record` 35–40 (the margin None / always NaN / never NaN / the test inverted), `ServoLoop.run`

@@ -62,10 +62,10 @@ class Task:
         if Z_star is not None:
             self.Z_star = np.array(Z_star)
 
-    def compute_error(self, m):
-        return m.s - self.s_star
+    def compute_error(self, ctx):
+        return ctx.measurement.s - self.s_star
 
-    def compute_jacobian(self, m):
+    def compute_jacobian(self, ctx):
         return self.L
 
 
@@ -77,8 +77,8 @@ class Scripted:
         self.extra, self.gain, self.degenerate_at, self.tasks = np.array(extra, float), gain, degenerate_at, tasks
         self.secondary, self.k, self.law, self.calls = np.array(secondary, float), 0, law, []
 
-    def compute(self, e, J, q=None, J_cam=None, proximity=None):
-        self.calls.append((q, J_cam, proximity))
+    def compute(self, e, J, ctx):
+        self.calls.append((ctx.q, ctx.J_cam, ctx.proximity))
         main = self.law * e + self.extra
         degenerate, self.k = self.k in self.degenerate_at, self.k + 1
         g = self.secondary if self.tasks else None

@@ -1,5 +1,6 @@
 """The paper's control laws and projectors, pure numpy (no simulator, renderer or logger imports)."""
 
+from vsredund.control.context import Context, Sensing
 from vsredund.control.controller import ControllerConfig, ControlStep, Law, Projector, RedundancyController
 from vsredund.control.gains import GainSchedule, scheduled_gain
 from vsredund.control.laws import blend_law, classic_law, norm_law
@@ -29,6 +30,7 @@ __all__ = [
     "PINV_RCOND",
     "ConstantJointVelocity",
     "ConstantTwist",
+    "Context",
     "ControlStep",
     "ControllerConfig",
     "DenseProjector",
@@ -39,6 +41,7 @@ __all__ = [
     "ProjectorTerms",
     "RedundancyController",
     "SecondaryTask",
+    "Sensing",
     "Switch",
     "TaskContext",
     "adaptive_gain_factor",

@@ -4,7 +4,7 @@
 
 with q̇_main ∈ {q̇_e (eq 2), q̇_‖e‖ (eq 10), q̇_λ (eq 27)} and P ∈ {P_e (eq 2), P_‖e‖ (eq 9), P_λ (eq 24)}.
 The paper's schemes are combinations: eq 29 is (classic law, switched projector); eq 31 adds the β gain
-schedule (eq 30). :meth:`RedundancyController.compute` is a pure function of (e, J, q, J_cam): it
+schedule (eq 30). :meth:`RedundancyController.compute` is a pure function of (e, J, context): it
 returns every intermediate quantity so that the loop can log it and tests can check it.
 """
 
@@ -20,11 +20,12 @@ from numpy.typing import NDArray
 
 from vsredund.config.enums import Law, Projector
 from vsredund.config.sections import ControllerConfig
+from vsredund.control.context import Context
 from vsredund.control.gains import scheduled_gain
 from vsredund.control.laws import blend_law, norm_law_from
 from vsredund.control.linalg import as_matrix, as_vector, pinv_factors
 from vsredund.control.projectors import Projection, ProjectorTerms, norm_denominator
-from vsredund.control.secondary import Proximity, SecondaryTask, TaskContext, combined_velocity
+from vsredund.control.secondary import SecondaryTask, TaskContext, combined_velocity
 from vsredund.control.switching import switch_weight
 
 
@@ -67,19 +68,11 @@ class RedundancyController:
         self._law_weight = {Law.CLASSIC: 0.0, Law.NORM: 1.0, Law.BLEND: None}[cfg.law]
         self._projector_weight = {Projector.CLASSIC: 0.0, Projector.NORM: 1.0, Projector.SWITCHED: None}[cfg.projector]
 
-    def compute(
-        self,
-        e: NDArray[np.float64],
-        J: NDArray[np.float64],
-        q: NDArray[np.float64] | None = None,
-        J_cam: NDArray[np.float64] | None = None,
-        proximity: Proximity | None = None,
-        occlusion: Proximity | None = None,
-    ) -> ControlStep:
+    def compute(self, e: NDArray[np.float64], J: NDArray[np.float64], ctx: Context | None = None) -> ControlStep:
         """One evaluation of q̇ = q̇_main + P g for error e (k) and task Jacobian J (k×n); shapes and
-        finiteness checked unless the controller was built with ``check_inputs=False``; ``proximity`` (the
-        plant's robot–obstacle distances) and ``occlusion`` (the occluder's image margins, px) are passed on to the
-        secondary tasks."""
+        finiteness checked unless the controller was built with ``check_inputs=False``. The iteration's
+        :class:`Context` (q, J_cam, the plant's robot–obstacle distances, the occluder's image margins, the
+        poses and the arm's kinematics) is passed on to the secondary tasks; None: no plant (q = 0)."""
         if self.check_inputs:
             e = as_vector(e, "e")
             J = as_matrix(J, "J", rows=e.shape[0])
@@ -114,11 +107,17 @@ class RedundancyController:
         terms = ProjectorTerms(projector_weight, Vt_r, Jt_e, denominator)
         g = None
         if self.tasks:
-            q_vec = np.zeros(n) if q is None else q
             # the n×n P is formed only if a task reads ctx.projector (the iterative joint-limit scheme);
-            # positional, in the field order of TaskContext (q, J_cam, qdot_main, projection, proximity, occlusion)
-            ctx = TaskContext(q_vec, J_cam, qdot_main, terms, proximity, occlusion)
-            g = combined_velocity(self.tasks, ctx)
+            # positional, in the field order of TaskContext (q, J_cam, qdot_main, projection, proximity,
+            # occlusion, context)
+            if ctx is None:
+                task_ctx = TaskContext(np.zeros(n), None, qdot_main, terms)
+            else:
+                m = ctx.measurement
+                q = m.q
+                q_vec = np.zeros(n) if q is None else q
+                task_ctx = TaskContext(q_vec, m.J_cam, qdot_main, terms, m.proximity, m.occlusion, ctx)
+            g = combined_velocity(self.tasks, task_ctx)
         qdot_secondary = np.zeros(n) if g is None else terms.apply(g)
         # positional, in the field order of ControlStep (the loop builds one per iteration)
         return ControlStep(

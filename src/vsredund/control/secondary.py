@@ -17,8 +17,10 @@ from typing import NamedTuple, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
+from vsredund.control.context import Context
 from vsredund.control.linalg import pinv
 from vsredund.control.projectors import Projection
+from vsredund.errors import PartError
 
 
 @dataclass(frozen=True)
@@ -48,6 +50,9 @@ class TaskContext(NamedTuple):
     # the occluder's image margins to the features (px) and their rows (px/rad), where an occluder is in view;
     # a Proximity in pixels (control/occlusion.py builds it)
     occlusion: Proximity | None = None
+    # the whole iteration (poses T_cam_target / T_world_cam, the arm's kinematics for point and frame
+    # Jacobians, k, dt) as the loop gave it to the controller; None when the controller was called without one
+    context: Context | None = None
 
     @property
     def projector(self) -> NDArray[np.float64]:
@@ -85,10 +90,21 @@ class ConstantJointVelocity:
 
 
 def combined_velocity(tasks: Sequence[SecondaryTask], ctx: TaskContext) -> NDArray[np.float64] | None:
-    """Sum of every task's g (None when there is no secondary task at all)."""
+    """Sum of every task's g (None when there is no secondary task at all). A task that raises, or returns
+    anything but n joint velocities, is named in a :class:`vsredund.errors.PartError` (the loop stops on it)."""
     if not tasks:
         return None
-    g = tasks[0].joint_velocity(ctx)
-    for task in tasks[1:]:
-        g = g + task.joint_velocity(ctx)
+    shape = ctx.qdot_main.shape
+    g = None
+    for task in tasks:
+        try:
+            g_task = task.joint_velocity(ctx)
+        except Exception as exc:  # a user's task: its failure stops the run with its name, never a traceback
+            raise PartError(f"secondary task {type(task).__name__} raised {type(exc).__name__}: {exc}") from exc
+        if getattr(g_task, "shape", None) != shape:
+            raise PartError(
+                f"secondary task {type(task).__name__} returned g of shape {getattr(g_task, 'shape', type(g_task))}, "
+                f"expected {shape} (one velocity per joint)"
+            )
+        g = g_task if g is None else g + g_task
     return g

@@ -8,20 +8,32 @@ seeded random restarts because clipping can stall a descent against a limit.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import Any, Protocol
 
 import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
 from vsredund.errors import UnreachableError
+from vsredund.robot.description import RobotDescription
 
-if TYPE_CHECKING:
-    from vsredund.robot.kinematics import ArmKinematics
+
+class IKArm(Protocol):
+    """What the solver reads of an arm (:class:`vsredund.robot.kinematics.ArmKinematics` is one), so that the
+    kinematics can offer ``solve_ik`` without the two modules importing each other."""
+
+    model: Any  # pin.Model of the n-dof arm with its camera frame
+    data: Any  # its pin.Data (the solver's scratch space)
+    camera_frame_id: int
+    q_min: NDArray[np.float64]  # [rad]
+    q_max: NDArray[np.float64]  # [rad]
+    description: RobotDescription
+
+    def random_configuration(self, rng: np.random.Generator) -> NDArray[np.float64]: ...
 
 
 def solve_ik(
-    kin: ArmKinematics,
+    kin: IKArm,
     T_world_cam_goal: NDArray[np.float64],
     q_seed: NDArray[np.float64],
     *,

@@ -17,6 +17,7 @@ from numpy.typing import NDArray
 
 from vsredund.errors import ModelError
 from vsredund.robot.description import RobotDescription, load_description
+from vsredund.robot.ik import solve_ik
 
 CAMERA_FRAME = "camera"
 
@@ -134,8 +135,6 @@ class ArmKinematics:
         Options and algorithm: :func:`vsredund.robot.ik.solve_ik`. Raises
         :class:`vsredund.errors.UnreachableError` when no such q is found.
         """
-        from vsredund.robot.ik import solve_ik  # ik imports this module; not a per-iteration import
-
         return solve_ik(self, T_world_cam_goal, self.q_home if q_seed is None else q_seed, **options)
 
     def point_jacobians(

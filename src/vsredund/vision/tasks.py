@@ -2,8 +2,9 @@
 ``compute_jacobian``): the loop stacks whatever feature task it is given, so a second feature type is a new
 class, not a change to the loop.
 
-A feature task turns one :class:`vsredund.plant.Measurement` into the error e = s − s* and the interaction
-matrix L_s (k×6, camera frame) that maps the camera twist to ṡ; the loop forms J_e = L_s · J_cam on arms.
+A feature task turns one iteration's :class:`vsredund.control.Context` (its ``measurement``, a
+:class:`vsredund.plant.Measurement`) into the error e = s − s* and the interaction matrix L_s (k×6, camera
+frame) that maps the camera twist to ṡ; the loop forms J_e = L_s · J_cam on arms.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from numpy.typing import NDArray
 from vsredund.vision.features import DepthMode, feature_jacobian, interaction_matrix
 
 if TYPE_CHECKING:
+    from vsredund.control.context import Context
     from vsredund.plant import Measurement
 
 __all__ = ["FeatureTask", "PointFeatureTask"]
@@ -24,11 +26,11 @@ __all__ = ["FeatureTask", "PointFeatureTask"]
 class FeatureTask(Protocol):
     s_star: NDArray[np.float64]  # the desired features (k), for recorders
 
-    def compute_error(self, m: Measurement) -> NDArray[np.float64]:
-        """e (k) of this measurement."""
+    def compute_error(self, ctx: Context) -> NDArray[np.float64]:
+        """e (k) of this iteration (``ctx.measurement``: what the plant measured)."""
         ...
 
-    def compute_jacobian(self, m: Measurement) -> NDArray[np.float64]:
+    def compute_jacobian(self, ctx: Context) -> NDArray[np.float64]:
         """L (k×6): ė = L v for the camera twist v (camera frame)."""
         ...
 
@@ -42,8 +44,10 @@ class PointFeatureTask:
         self.depth_mode = DepthMode(depth_mode)  # also accepts the strings "current", "desired", "mean"
         self._L_star = interaction_matrix(s_star, Z_star)  # L_s(s*, Z*), constant: computed once
 
-    def compute_error(self, m: Measurement) -> NDArray[np.float64]:
+    def compute_error(self, ctx: Context) -> NDArray[np.float64]:
+        m: Measurement = ctx.measurement  # type: ignore[assignment]  # the loop's context holds the plant's
         return m.s - self.s_star
 
-    def compute_jacobian(self, m: Measurement) -> NDArray[np.float64]:
+    def compute_jacobian(self, ctx: Context) -> NDArray[np.float64]:
+        m: Measurement = ctx.measurement  # type: ignore[assignment]
         return feature_jacobian(self.depth_mode, m.s, m.Z, self._L_star)

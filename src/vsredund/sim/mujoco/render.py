@@ -1,4 +1,4 @@
-"""Off-screen rendering of an arm's scene: the wrist camera and the outside view, and PNGs of both.
+"""Off-screen rendering of an arm's scene: the wrist camera and the outside view (PNGs of both: views.py).
 
 Images are uint8 RGB, H×W×3, row 0 at the top (MuJoCo's Renderer already flips OpenGL's bottom-up rows).
 Intrinsics follow MuJoCo: ``fovy_deg`` spans the full image height, square pixels, principal point at the
@@ -17,16 +17,13 @@ behind the floor at every sample (:func:`floor_hides_sky`).
 
 from __future__ import annotations
 
-from pathlib import Path
-
-import cv2
 import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
 from vsredund.errors import VsredundError
 
-__all__ = ["ArmRenderer", "RenderError", "floor_hides_sky", "render_views"]
+__all__ = ["ArmRenderer", "RenderError", "floor_hides_sky"]
 
 _SHADOW_SIZE_PRETTY = 4096
 _MULTISAMPLES_PRETTY = 4
@@ -156,45 +153,3 @@ def floor_hides_sky(model: mujoco.MjModel, data: mujoco.MjData, camera_id: int, 
         if inside and np.all(distance * np.linalg.norm(rays_world, axis=1) < sky_m):
             return True
     return False
-
-
-def render_views(
-    robot_name: str,
-    q: NDArray[np.float64] | None,
-    T_world_target: NDArray[np.float64] | None,
-    target_side_m: float | None,
-    fovy_deg: float,
-    width: int,
-    height: int,
-    out_dir: str | Path,
-    *,
-    pretty: bool = False,
-) -> list[Path]:
-    """Write the wrist image and an outside view of ``robot_name`` at q as PNGs; return their paths.
-
-    ``None`` for q, the target pose or its side means the robot.toml defaults (home, default board).
-    Files: ``<out_dir>/<robot>_wrist.png`` and ``<out_dir>/<robot>_outside.png`` (same width×height).
-    """
-    # simulator.py imports this module for ArmRenderer: import it back only when called
-    from vsredund.sim.mujoco.simulator import MujocoArm
-
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    with MujocoArm(robot_name, pretty=pretty) as arm:
-        desc = arm.description
-        arm.set_target(
-            desc.T_world_target if T_world_target is None else np.asarray(T_world_target, dtype=np.float64),
-            desc.target_side_m if target_side_m is None else target_side_m,
-        )
-        arm.set_q(desc.q_home if q is None else q)
-        images = {
-            "wrist": arm.render_wrist(fovy_deg, width, height),
-            "outside": arm.render_outside(width, height),
-        }
-    paths = []
-    for view, image in images.items():
-        path = out / f"{desc.name}_{view}.png"
-        if not cv2.imwrite(str(path), cv2.cvtColor(image, cv2.COLOR_RGB2BGR)):
-            raise OSError(f"cannot write {path}")
-        paths.append(path)
-    return paths
