@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 
 from vsredund.control.joint_limits import band_occupancy, joint_margin
 from vsredund.plant import JointInfo
-from vsredund.trajectory import Trajectory
+from vsredund.trajectory import Q_PREFIX, Trajectory
 
 __all__ = ["SECONDARY_ACTIVE_WEIGHT", "RowSummary", "compute_metrics"]
 
@@ -33,7 +33,7 @@ class RowSummary:
         self._c_error, self._c_weight = index["error_norm"], index["projector_weight"]
         self._c_ratio, self._c_fallback, self._c_v = index["secondary_ratio"], index["fallback"], index["vx"]
         self._c_fraction, self._c_g_norm = index["secondary_fraction"], index["g_norm"]
-        self._c_q = index.get("q_1")
+        self._c_q = index.get(f"{Q_PREFIX}_1")
         self._joints, self._band_rho = joints, band_rho
         self.rows = 0
         self.first_error = self.last_error = self.min_error = 0.0

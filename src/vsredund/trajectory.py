@@ -10,7 +10,8 @@ for the Python API) or handed to a :class:`RowSink` (e.g. trajectory.csv on disk
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+import re
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Protocol
 
@@ -26,34 +27,71 @@ if TYPE_CHECKING:
 __all__ = [
     "CHUNK_ROWS",
     "CONTROL_SCALARS",
+    "E_PREFIX",
     "OCCLUSION_MARGIN",
+    "QDOT_PREFIX",
+    "Q_PREFIX",
+    "S_PREFIX",
     "TWIST",
     "RowSink",
     "Trajectory",
     "TrajectoryRecorder",
     "column_names",
+    "count_indexed",
+    "current_column",
+    "indexed_columns",
 ]
 
 CHUNK_ROWS = 1024  # rows per chunk: ~0.5 MB for an arm's 60-odd columns, one write per 40 s of servoing
 
 TWIST = ("vx", "vy", "vz", "wx", "wy", "wz")
 OCCLUSION_MARGIN = "occlusion_margin_px"
+# the prefixes of the indexed columns (see indexed_columns)
+E_PREFIX, S_PREFIX, Q_PREFIX, QDOT_PREFIX = "e", "s", "q", "qdot"
+
+
+def indexed_columns(prefix: str, count: int) -> list[str]:
+    """``prefix_1 … prefix_count``: the one naming rule of every indexed column (s, e, q, qdot), counted from 1
+    as in the paper's s_i and q_i, and with an underscore, so that ``e_1`` cannot be read as the
+    ``[controller] e0`` / ``e1`` thresholds."""
+    return [f"{prefix}_{i}" for i in range(1, count + 1)]
+
+
+def count_indexed(columns: Sequence[str], prefix: str) -> int:
+    """How many columns ``prefix_1``, ``prefix_2``, … (consecutive, from 1) `columns` holds."""
+    present = set(columns)
+    n = 0
+    while f"{prefix}_{n + 1}" in present:
+        n += 1
+    return n
+
+
+# vsredund 0.1.0 wrote e0…, s0… (from 0): its trajectory.csv files are read under today's names for one release
+_LEGACY_INDEXED = re.compile(r"([es])([0-9]+)")
+
+
+def current_column(name: str) -> str | None:
+    """Today's name of a renamed column of vsredund 0.1.0's trajectory.csv (``e0`` → ``e_1``, ``s7`` →
+    ``s_8``), or None when `name` was not renamed. For reading old files, until the next release."""
+    m = _LEGACY_INDEXED.fullmatch(name)
+    return None if m is None else f"{m[1]}_{int(m[2]) + 1}"
 
 
 def column_names(n_features: int, n_joints: int | None, occluder: bool = False) -> list[str]:
-    """CSV column order. Twists are camera-frame (m/s, rad/s); e_i = s_i − s*_i; s_i normalised coordinates;
-    with an occluder, ``occlusion_margin_px``: its image's smallest margin to a feature (NaN while not in view)."""
+    """CSV column order. Twists are camera-frame (m/s, rad/s); ``e_i`` = s_i − s*_i, ``s_i`` normalised
+    coordinates (i = 1 … k); an arm's ``q_i`` [rad] and ``qdot_i`` [rad/s] (i = 1 … n); with an occluder,
+    ``occlusion_margin_px``: its image's smallest margin to a feature (NaN while not in view)."""
     names = [
         *_SCALARS,
         *TWIST,
         *(f"main_{c}" for c in TWIST),
         *(f"sec_{c}" for c in TWIST),
-        *(f"e{i}" for i in range(n_features)),
-        *(f"s{i}" for i in range(n_features)),
+        *indexed_columns(E_PREFIX, n_features),
+        *indexed_columns(S_PREFIX, n_features),
     ]
     if n_joints is not None:
-        names += [f"q_{i + 1}" for i in range(n_joints)]
-        names += [f"qdot_{i + 1}" for i in range(n_joints)]
+        names += indexed_columns(Q_PREFIX, n_joints)
+        names += indexed_columns(QDOT_PREFIX, n_joints)
     if occluder:
         names.append(OCCLUSION_MARGIN)
     return names
@@ -100,9 +138,10 @@ class Trajectory:
         frame["iteration"] = frame["iteration"].astype(int)
         return frame.set_index("iteration")
 
-    def block(self, prefix: str, count: int, start: int = 0) -> NDArray[np.float64]:
-        """Columns prefix{start}…prefix{start+count−1} as a rows × count array."""
-        i = self.columns.index(f"{prefix}{start}")
+    def block(self, prefix: str, count: int) -> NDArray[np.float64]:
+        """Columns ``prefix_1 … prefix_count`` as a rows × count array (a view): ``block("s", 8)`` the
+        features, ``block("q", 7)`` a Panda's joint positions."""
+        i = self.columns.index(f"{prefix}_1")
         return self.data[:, i : i + count]
 
     def twist(self, prefix: str = "") -> NDArray[np.float64]:
@@ -151,8 +190,8 @@ class TrajectoryRecorder:
             return slice(start, start + count)
 
         self._twist, self._main, self._sec = block("vx", 6), block("main_vx", 6), block("sec_vx", 6)
-        self._e, self._s = block("e0", n_features), block("s0", n_features)
-        self._q, self._qdot = block("q_1", n_joints), block("qdot_1", n_joints)
+        self._e, self._s = block(f"{E_PREFIX}_1", n_features), block(f"{S_PREFIX}_1", n_features)
+        self._q, self._qdot = block(f"{Q_PREFIX}_1", n_joints), block(f"{QDOT_PREFIX}_1", n_joints)
         self._c_occlusion = index.get(OCCLUSION_MARGIN)
         if sink is not None:
             sink.start(self.columns)

@@ -96,7 +96,7 @@ def test_run_writes_metrics_and_trajectory(tmp_path, capsys):
     header, data = read_trajectory_csv(out / "trajectory.csv")
     required = ["iteration", "time", "error_norm", "switch_weight", "vx", "vy", "vz", "wx", "wy", "wz"]
     required += [f"main_{c}" for c in ("vx", "vy", "vz", "wx", "wy", "wz")]
-    required += [f"sec_{c}" for c in ("vx", "vy", "vz", "wx", "wy", "wz")] + [f"e{i}" for i in range(8)]
+    required += [f"sec_{c}" for c in ("vx", "vy", "vz", "wx", "wy", "wz")] + [f"e_{i}" for i in range(1, 9)]
     assert set(required) <= set(header)
     assert data.shape[0] == metrics["iterations"]
     col = {name: i for i, name in enumerate(header)}

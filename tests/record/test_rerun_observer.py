@@ -94,7 +94,7 @@ def test_one_row_per_iteration_and_values_equal_the_csv(recorded: tuple[Path, Pa
         rl.ERROR_NORM: np.column_stack([col["error_norm"]]),
         rl.SWITCH_WEIGHT: np.column_stack([col["switch_weight"]]),
         rl.GAIN: np.column_stack([col["gain"]]),
-        rl.ERROR: np.column_stack([col[f"e{i}"] for i in range(8)]),
+        rl.ERROR: np.column_stack([col[f"e_{i}"] for i in range(1, 9)]),
         rl.VELOCITY_TOTAL: np.column_stack([col[c] for c in ("vx", "vy", "vz", "wx", "wy", "wz")]),
         rl.VELOCITY_MAIN: np.column_stack([col[f"main_{c}"] for c in ("vx", "vy", "vz", "wx", "wy", "wz")]),
         rl.VELOCITY_SECONDARY: np.column_stack([col[f"sec_{c}"] for c in ("vx", "vy", "vz", "wx", "wy", "wz")]),
@@ -121,7 +121,7 @@ def test_image_trajectory_grows_and_ends_at_the_current_points(recorded: tuple[P
         assert [len(strip) for strip in strips[k]] == [k + 1] * 4
         np.testing.assert_allclose([strip[-1] for strip in strips[k]], current[k], rtol=1e-6)
     # Current points are the features s through the virtual pinhole (defaults 60°, 320×240).
-    s = data[-1, header.index("s0") : header.index("s0") + 8].reshape(4, 2)
+    s = data[-1, header.index("s_1") : header.index("s_1") + 8].reshape(4, 2)
     f = 120.0 / np.tan(np.radians(30.0))
     np.testing.assert_allclose(current[-1], s * f + [159.5, 119.5], rtol=1e-6)
 

@@ -26,7 +26,7 @@ def test_arm_scenarios_converge_inside_the_limits(run_scenario, name):
     assert m["final_error_norm"] < load_scenario(SCENARIOS / f"{name}.toml").tolerance
     # the metric is the smallest distance to either limit over every logged q (derived here from the rows)
     joints = traj.joints
-    q = traj.block("q_", len(joints.names), start=1)
+    q = traj.block("q", len(joints.names))
     margin = np.minimum(q - joints.q_min_rad, joints.q_max_rad - q).min()
     assert m["min_joint_margin"] == pytest.approx(margin, abs=1e-12)
     assert m["stop_reason"] is None

@@ -29,7 +29,7 @@ def _run_without_joint_limits(name: str):
 
 
 def _q(traj):
-    return traj.block("q_", 7, start=1)
+    return traj.block("q", 7)
 
 
 def test_panda_classic_without_avoidance_stops_at_joint7_limit():

@@ -270,9 +270,9 @@ def test_time_twists_and_the_saturation_factor_of_an_arm_row():
     # ‖P g‖ / ‖g‖ = 1 (P = I)
     np.testing.assert_allclose(traj["secondary_ratio"], [1.0, 1.0])
     # the applied joint velocities are the plant's (scaled) ones: 0.5·(−0.5, 0.1, 0, …)
-    np.testing.assert_allclose(traj.block("qdot_", N, start=1)[0], [-0.25, 0.05, 0, 0, 0, 0], atol=1e-15)
+    np.testing.assert_allclose(traj.block("qdot", N)[0], [-0.25, 0.05, 0, 0, 0, 0], atol=1e-15)
     # the measured joint positions, 0.1 + x_0. Kills: q not recorded (`q = None`, `q is None`).
-    np.testing.assert_allclose(traj.block("q_", N, start=1)[0], [1.1, 0.1, 0.1, 0.1, 0.1, 0.1])
+    np.testing.assert_allclose(traj.block("q", N)[0], [1.1, 0.1, 0.1, 0.1, 0.1, 0.1])
     assert traj.has_secondary
 
 
@@ -324,7 +324,7 @@ def test_the_error_at_the_tolerance_or_at_the_divergence_bound_is_neither_conver
     traj = loop.run()
     assert traj.stop_reason == "diverged at iteration 3 (‖e‖ = 8)"
     # Kills: the stop row's k, time or e, or its outcome, wired to None
-    assert traj["iteration"][-1] == 3 and traj["time"][-1] == 1.5 and traj["e0"][-1] == 8.0
+    assert traj["iteration"][-1] == 3 and traj["time"][-1] == 1.5 and traj["e_1"][-1] == 8.0
     assert observer.outcomes == [Outcome.CONTINUE] * 3 + [Outcome.STOPPED]
 
 

@@ -68,7 +68,7 @@ def test_the_joint_speed_bound_stops_an_arm():
     result = run(load("panda-case3e-analytic").with_(max_command_joint_speed=0.5))
     assert result.status is Status.STOPPED
     assert "rad/s > 0.5 rad/s" in result.stop_reason and "|q̇_" in result.stop_reason
-    qdot = result.trajectory.block("qdot_", 7, start=1)
+    qdot = result.trajectory.block("qdot", 7)
     assert np.abs(qdot).max() <= 0.5
 
 

@@ -9,7 +9,10 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from vsredund.trajectory import Trajectory, TrajectoryRecorder, column_names
+from vsredund.config.docs import SECTIONS
+from vsredund.config.fields import describe
+from vsredund.record.files import read_trajectory_csv
+from vsredund.trajectory import Trajectory, TrajectoryRecorder, column_names, count_indexed
 
 
 def _traj(rows=3):
@@ -45,8 +48,8 @@ def test_to_pandas_without_pandas_says_how_to_get_it(monkeypatch):
 
 def test_block_and_twist_slice_columns_by_name():
     traj = _traj()
-    i_e, i_v = traj.columns.index("e0"), traj.columns.index("main_vx")
-    # Kills: block's `start` defaulting to 1 (e1 instead of e0)
+    i_e, i_v = traj.columns.index("e_1"), traj.columns.index("main_vx")
+    # Kills: block starting at another column than prefix_1
     np.testing.assert_array_equal(traj.block("e", 2), traj.data[:, i_e : i_e + 2])
     np.testing.assert_array_equal(traj.twist("main_"), traj.data[:, i_v : i_v + 6])
 
@@ -94,3 +97,55 @@ def test_a_streamed_recorder_without_rows_finishes_with_an_empty_table():
     # Kills: the "no row yet" marker initialised to something else than None.
     recorder = TrajectoryRecorder(1, None, sink=_Sink(), chunk_rows=3)
     assert recorder.finish().shape == (0, len(column_names(1, None)))
+
+
+def test_indexed_columns_count_from_1_with_an_underscore_for_s_e_q_and_qdot():
+    # written out by hand: 2 features, 3 joints, an occluder
+    columns = column_names(2, 3, occluder=True)
+    first_indexed = columns.index("e_1")
+    assert columns[first_indexed:] == [
+        "e_1", "e_2", "s_1", "s_2", "q_1", "q_2", "q_3", "qdot_1", "qdot_2", "qdot_3", "occlusion_margin_px",
+    ]  # fmt: skip
+    assert columns[first_indexed - 1] == "sec_wz"
+    assert count_indexed(columns, "e") == 2 and count_indexed(columns, "q") == 3 and count_indexed(columns, "x") == 0
+    assert count_indexed(["e_1", "e_3"], "e") == 1  # consecutive from 1 only
+
+
+def test_no_column_is_named_like_a_scenario_key_except_the_gain_it_logs():
+    """A column sharing a key's name would be read as that setting (the old e0 column beside [controller]
+    e0); the one shared name, `gain`, is that setting's value in effect at the iteration (λ, or the schedule's
+    λ(‖e‖) from [controller] gain)."""
+    keys = {row.key for section in SECTIONS for row in describe(section)}
+    assert keys & set(column_names(8, 7, occluder=True)) == {"gain"}
+
+
+def test_block_reads_columns_prefix_1_to_prefix_count():
+    columns = column_names(1, 2)
+    data = np.arange(2 * len(columns), dtype=float).reshape(2, len(columns))
+    traj = Trajectory(columns=columns, data=data, dt_s=0.1, s_star=np.zeros(1), has_secondary=False)
+    np.testing.assert_array_equal(traj.block("q", 2), data[:, [columns.index("q_1"), columns.index("q_2")]])
+    np.testing.assert_array_equal(traj.block("qdot", 2)[:, 1], traj["qdot_2"])
+    np.testing.assert_array_equal(traj.block("s", 1)[:, 0], traj["s_1"])
+
+
+def test_a_trajectory_csv_of_vsredund_0_1_is_read_under_todays_names_with_a_warning(tmp_path):
+    old = ["iteration", "time", "e0", "e1", "s0", "s1", "q_1"]
+    path = tmp_path / "trajectory.csv"
+    path.write_text(",".join(old) + "\n0,0.0,1.0,2.0,3.0,4.0,5.0\n", encoding="utf-8")
+    with pytest.warns(FutureWarning) as caught:
+        header, data = read_trajectory_csv(path)
+    assert header == ["iteration", "time", "e_1", "e_2", "s_1", "s_2", "q_1"]
+    np.testing.assert_array_equal(data, [[0.0, 0.0, 1.0, 2.0, 3.0, 4.0, 5.0]])
+    assert len(caught) == 1
+    assert str(caught[0].message) == (
+        f"{path}: column names of vsredund 0.1.0 read under today's names (e0 → e_1, e1 → e_2, s0 → s_1, … "
+        "(4 columns)); re-run the scenario to rewrite the file: this reading goes in the next release"
+    )
+
+
+def test_a_current_trajectory_csv_is_read_without_a_warning(tmp_path, recwarn):
+    columns = column_names(2, None)
+    path = tmp_path / "trajectory.csv"
+    path.write_text(",".join(columns) + "\n", encoding="utf-8")
+    assert read_trajectory_csv(path)[0] == columns
+    assert not [w for w in recwarn if issubclass(w.category, FutureWarning)]

@@ -92,7 +92,7 @@ def bench_collision_check(names: tuple[str, ...] = ("panda-case2b", "ur5-case2b"
         if not isinstance(plant, ArmPlant) or plant.collisions is None:
             raise RuntimeError(f"bench_collision_check: {name} is not an arm run with the collision check")
         check = plant.collisions
-        configurations = trajectory.block("q_", plant.n_dof, start=1)
+        configurations = trajectory.block("q", plant.n_dof)
         seconds = best_of(partial(_check_all, check, configurations), number=1)
         out[f"collision check per iteration ({name}, {len(configurations)} configurations)"] = seconds / len(
             configurations

@@ -6,12 +6,13 @@ from __future__ import annotations
 import json
 import os
 import tempfile
+import warnings
 from pathlib import Path
 from typing import Any, TextIO
 
 import numpy as np
 
-from vsredund.trajectory import Trajectory
+from vsredund.trajectory import Trajectory, current_column
 
 __all__ = ["read_trajectory_csv", "trajectory_csv", "write_run"]
 
@@ -100,10 +101,22 @@ def _json_default(value: object) -> object:
 
 
 def read_trajectory_csv(path: Path) -> tuple[list[str], np.ndarray]:
-    """The columns and data of a trajectory.csv (for tests and comparisons)."""
+    """The columns and data of a trajectory.csv (for tests and comparisons). A file of vsredund 0.1.0 is read
+    under today's column names, with a FutureWarning (until the next release)."""
     with path.open(encoding="utf-8") as f:
         header = f.readline().strip().split(",")
         has_rows = bool(f.readline().strip())
+    renamed = {old: new for old in header if (new := current_column(old)) is not None}
+    if renamed:
+        pairs = ", ".join(f"{old} → {new}" for old, new in list(renamed.items())[:3])
+        more = f", … ({len(renamed)} columns)" if len(renamed) > 3 else ""
+        warnings.warn(
+            f"{path}: column names of vsredund 0.1.0 read under today's names ({pairs}{more}); re-run the "
+            "scenario to rewrite the file: this reading goes in the next release",
+            FutureWarning,
+            stacklevel=2,
+        )
+        header = [renamed.get(c, c) for c in header]
     if not has_rows:  # a run stopped before its first row
         return header, np.zeros((0, len(header)))
     data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)

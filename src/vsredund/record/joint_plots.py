@@ -30,7 +30,7 @@ def plot_joint_limits(runs: Sequence[tuple[str, Trajectory]], path: Path) -> Pat
             continue
         q_min, q_max = traj.joints.q_min_rad, traj.joints.q_max_rad
         n = q_min.shape[0]
-        q = traj.block("q_", n, start=1)
+        q = traj.block("q", n)
         x = (q - q_min) / (q_max - q_min)
         t = traj.column("time")
         rho = DEFAULT_RHO if traj.band_rho is None else traj.band_rho

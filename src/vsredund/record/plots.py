@@ -69,7 +69,7 @@ def plot_run(
             if traj.joints is not None:
                 q_min, q_max = traj.joints.q_min_rad, traj.joints.q_max_rad
                 n = q_min.shape[0]
-                q = traj.block("q_", n, start=1)
+                q = traj.block("q", n)
                 span = q_max - q_min
                 ax[6].plot(t, (q - q_min) / span, lw=0.8)
                 ax[6].axhline(0.0, color="k", lw=0.8)

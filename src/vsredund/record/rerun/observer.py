@@ -47,7 +47,16 @@ from vsredund.record.rerun.paths import (
 from vsredund.record.rerun.sinks import open_stream
 from vsredund.record.rerun.static import log_robot_meshes, log_scene
 from vsredund.spatial import inverse
-from vsredund.trajectory import TWIST, Trajectory
+from vsredund.trajectory import (
+    E_PREFIX,
+    Q_PREFIX,
+    QDOT_PREFIX,
+    S_PREFIX,
+    TWIST,
+    Trajectory,
+    count_indexed,
+    indexed_columns,
+)
 from vsredund.vision.camera import PinholeCamera
 
 if TYPE_CHECKING:  # types only: the recorder does not depend on the loop or the config at run time
@@ -127,21 +136,21 @@ class RerunObserver:
 
     def on_start(self, info: PlantInfo, columns: Sequence[str]) -> None:
         index = {name: i for i, name in enumerate(columns)}
-        n_features = _count(index, "e")
+        n_features = count_indexed(columns, E_PREFIX)
         self.n_points = n_features // 2
         self.is_arm = info.joints is not None
         # Column indices of a trajectory row, resolved once by name.
         self._c_iteration, self._c_time = index["iteration"], index["time"]
         self._c_norm, self._c_switch, self._c_gain = index["error_norm"], index["switch_weight"], index["gain"]
-        self._c_e = [index[f"e{i}"] for i in range(n_features)]
-        self._c_s = [index[f"s{i}"] for i in range(n_features)]
+        self._c_e = [index[c] for c in indexed_columns(E_PREFIX, n_features)]
+        self._c_s = [index[c] for c in indexed_columns(S_PREFIX, n_features)]
         self._c_twist = [index[c] for c in TWIST]
         self._c_main = [index[f"main_{c}"] for c in TWIST]
         self._c_sec = [index[f"sec_{c}"] for c in TWIST]
         if info.joints is not None:
             n = len(info.joints.names)
-            self._c_q = [index[f"q_{i + 1}"] for i in range(n)]
-            self._c_qdot = [index[f"qdot_{i + 1}"] for i in range(n)]
+            self._c_q = [index[c] for c in indexed_columns(Q_PREFIX, n)]
+            self._c_qdot = [index[c] for c in indexed_columns(QDOT_PREFIX, n)]
             self._q_min = info.joints.q_min_rad
             self._q_span = info.joints.q_max_rad - info.joints.q_min_rad
             self._qdot_max = info.joints.qdot_max_rad_s
@@ -329,14 +338,6 @@ class RerunObserver:
         except RuntimeError as exc:  # e.g. no viewer at the --connect address: the run itself is fine, say so
             print(f"vsredund: warning: the Rerun recording was not fully delivered: {exc}", file=sys.stderr)
         self.rec.disconnect()
-
-
-def _count(index: dict[str, int], prefix: str) -> int:
-    """How many columns prefix0, prefix1, … the trajectory has."""
-    n = 0
-    while f"{prefix}{n}" in index:
-        n += 1
-    return n
 
 
 def _jpeg_encoder(quality: int) -> Callable[[NDArray[np.uint8]], bytes]:

@@ -27,7 +27,7 @@ from vsredund.record.rerun.paths import (
     VELOCITY_TOTAL,
     WORLD,
 )
-from vsredund.trajectory import TWIST
+from vsredund.trajectory import E_PREFIX, TWIST, indexed_columns
 from vsredund.vision.camera import PinholeCamera
 
 __all__ = ["log_robot_meshes", "log_scene"]
@@ -63,7 +63,7 @@ def log_scene(
     rec.log(CURRENT, rr.Points2D.from_fields(colors=colors, radii=[3.0]), static=True)
     rec.log(DETECTED, rr.Points2D.from_fields(colors=[(255, 0, 255)], radii=[2.0]), static=True)
 
-    rec.log(ERROR, rr.SeriesLines(names=[f"e{i}" for i in range(len(colors) * 2)]), static=True)
+    rec.log(ERROR, rr.SeriesLines(names=indexed_columns(E_PREFIX, len(colors) * 2)), static=True)
     rec.log(ERROR_NORM, rr.SeriesLines(names=["‖e‖"], colors=[(0, 0, 0)]), static=True)
     rec.log(SWITCH_WEIGHT, rr.SeriesLines(names=["λ̄"], colors=[(214, 39, 40)]), static=True)
     rec.log(GAIN, rr.SeriesLines(names=["λ"], colors=[(31, 119, 180)]), static=True)
