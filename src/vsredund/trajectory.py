@@ -66,15 +66,18 @@ def count_indexed(columns: Sequence[str], prefix: str) -> int:
     return n
 
 
-# vsredund 0.1.0 wrote e0…, s0… (from 0): its trajectory.csv files are read under today's names for one release
+# vsredund 0.1.0 wrote e0…, s0… (from 0) and two secondary columns under names too close to the metrics':
+# its trajectory.csv files are read under today's names for one release
 _LEGACY_INDEXED = re.compile(r"([es])([0-9]+)")
+_RENAMED_COLUMNS = {"secondary_ratio": "pg_norm_ratio", "secondary_fraction": "pg_along_g"}
 
 
 def current_column(name: str) -> str | None:
     """Today's name of a renamed column of vsredund 0.1.0's trajectory.csv (``e0`` → ``e_1``, ``s7`` →
-    ``s_8``), or None when `name` was not renamed. For reading old files, until the next release."""
+    ``s_8``, ``secondary_ratio`` → ``pg_norm_ratio``, ``secondary_fraction`` → ``pg_along_g``), or None when
+    `name` was not renamed. For reading old files, until the next release."""
     m = _LEGACY_INDEXED.fullmatch(name)
-    return None if m is None else f"{m[1]}_{int(m[2]) + 1}"
+    return _RENAMED_COLUMNS.get(name) if m is None else f"{m[1]}_{int(m[2]) + 1}"
 
 
 def column_names(n_features: int, n_joints: int | None, occluder: bool = False) -> list[str]:
@@ -238,7 +241,7 @@ class TrajectoryRecorder:
             step.projector_weight,
             step.gain,
             float(step.degenerate),
-            *_secondary_measures(step.qdot_secondary, step.g),  # secondary_ratio, secondary_fraction, g_norm
+            *_secondary_measures(step.qdot_secondary, step.g),  # pg_norm_ratio, pg_along_g, g_norm
             scale,
         )
         if it.twists is not None:
@@ -271,8 +274,8 @@ CONTROL_SCALARS = (
     "projector_weight",
     "gain",
     "fallback",
-    "secondary_ratio",
-    "secondary_fraction",
+    "pg_norm_ratio",
+    "pg_along_g",
     "g_norm",
 )
 _SCALARS = ("iteration", "time", *CONTROL_SCALARS, "saturation_scale")
@@ -281,14 +284,9 @@ _SCALARS = ("iteration", "time", *CONTROL_SCALARS, "saturation_scale")
 def _secondary_measures(
     qdot_secondary: NDArray[np.float64], g: NDArray[np.float64] | None
 ) -> tuple[float, float, float]:
-    """(secondary_ratio, secondary_fraction, g_norm) of one iteration, from three dot products (all 0 without g):
-
-    * ‖P g‖ / ‖g‖: how much of the secondary motion survives the projector;
-    * (P g)·g / ‖g‖²: the component of P g along g, as a fraction of g. For a symmetric P (P_e, P_‖e‖ and
-      their blend, eq 2, 9, 24) it is gᵀPg/gᵀg ∈ [0, 1], the share of g that is realised; it is 1 only when
-      g lies in the range of P;
-    * ‖g‖ (= np.linalg.norm(g) to the bit: both are the square root of the same dot product).
-    """
+    """(pg_norm_ratio, pg_along_g, g_norm) of one iteration (their definitions: the table of
+    :mod:`vsredund.metrics`), from three dot products, all 0 without g or with g = 0; ‖g‖ equals
+    np.linalg.norm(g) to the bit (both are the square root of the same dot product)."""
     if g is None:
         return 0.0, 0.0, 0.0
     g_norm2 = float(g.dot(g))  # ndarray.dot: the product of @, without matmul's dispatch on 6-vectors

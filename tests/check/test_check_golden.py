@@ -10,6 +10,7 @@ import pytest
 from vsredund import check as chk
 from vsredund.check import golden as golden_module
 from vsredund.config import scenario_paths
+from vsredund.metrics import RENAMED_METRICS
 
 
 @pytest.mark.parametrize(
@@ -127,3 +128,39 @@ def test_a_checkouts_golden_folder_is_its_tests_golden(tmp_path, monkeypatch):
     (tmp_path / "tests" / "golden").mkdir(parents=True)
     monkeypatch.setattr(golden_module, "source_checkout", lambda: tmp_path)
     assert chk.golden_dir() == tmp_path / "tests" / "golden"
+
+
+def test_a_golden_file_with_a_metric_name_of_vsredund_0_1_compares_it_under_todays_name(tmp_path):
+    # a user's own golden file, written by `check --update` of vsredund 0.1.0
+    specs = {"converged": {"equals": True}, "realised_secondary_fraction": {"value": 0.2, "rel": 0.001}}
+    path = tmp_path / "mine.json"
+    path.write_text(json.dumps({"scenario": "mine", "metrics": specs}), encoding="utf-8")
+    with pytest.warns(FutureWarning) as caught:
+        golden = chk.load_golden(path, "mine")
+    assert list(golden["metrics"].items()) == [
+        ("converged", {"equals": True}),
+        ("realised_g_fraction", {"value": 0.2, "rel": 0.001}),
+    ]
+    assert [str(w.message) for w in caught] == [
+        f"{path}: metric names of vsredund 0.1.0 compared under today's names (realised_secondary_fraction → "
+        "realised_g_fraction); `vsredund check --update` rewrites the file: this reading goes in the next release"
+    ]
+
+
+def test_a_golden_file_listing_a_metric_under_its_old_and_new_name_is_refused(tmp_path):
+    specs = {"realised_g_fraction": {"value": 0.2}, "realised_secondary_fraction": {"value": 0.3}}
+    path = tmp_path / "mine.json"
+    path.write_text(json.dumps({"scenario": "mine", "metrics": specs}), encoding="utf-8")
+    with pytest.raises(chk.GoldenError) as exc:
+        chk.load_golden(path, "mine")
+    assert str(exc.value) == (
+        f"{path}: metric 'realised_secondary_fraction' is the old name of 'realised_g_fraction', which the file "
+        "lists too"
+    )
+
+
+def test_the_bundled_golden_files_use_todays_metric_names(recwarn):
+    for target in chk.select_targets([]):
+        assert target.golden is not None
+        assert not set(target.golden["metrics"]) & set(RENAMED_METRICS), target.name
+    assert not [w for w in recwarn if issubclass(w.category, FutureWarning)]

@@ -112,8 +112,8 @@ def test_compiled_arm_law_agrees_with_the_controller(config, seed):
     np.testing.assert_allclose(qdot_sec, step.projector @ g, rtol=0, atol=TOL)  # P formed by the reference
     assert scalars["error_norm"] == pytest.approx(np.linalg.norm(e), abs=TOL)
     assert scalars["law_weight"] == pytest.approx(step.law_weight, abs=TOL)
-    assert scalars["secondary_ratio"] == pytest.approx(np.linalg.norm(step.projector @ g) / np.linalg.norm(g), abs=TOL)
-    assert scalars["secondary_fraction"] == pytest.approx((step.projector @ g) @ g / (g @ g), abs=TOL)
+    assert scalars["pg_norm_ratio"] == pytest.approx(np.linalg.norm(step.projector @ g) / np.linalg.norm(g), abs=TOL)
+    assert scalars["pg_along_g"] == pytest.approx((step.projector @ g) @ g / (g @ g), abs=TOL)
     assert scalars["g_norm"] == pytest.approx(np.linalg.norm(g), abs=TOL)
 
 

@@ -38,14 +38,14 @@ def test_ur5_classic_projector_realises_no_secondary_motion_but_the_large_one_do
     assert np.max(np.abs(classic.twist("sec_"))) < 1e-9  # J_e 8×6 full rank: P_e = 0 exactly
     assert compute_metrics(classic)["secondary_share"] < 1e-9
     early = large.column("error_norm") > 0.3
-    assert large.column("secondary_ratio")[early].mean() > 0.5
+    assert large.column("pg_norm_ratio")[early].mean() > 0.5
     assert large.twist("sec_")[0, 0] > 0.03  # most of the 6 cm/s along x at the start
 
 
 def test_panda_classic_self_motion_serves_g_without_moving_the_camera(run_scenario):
     traj = run_scenario("panda-classic")
     # P_e has rank 1 on the Panda: part of g passes, and it is pure self-motion (the camera does not feel it)
-    ratio = traj.column("secondary_ratio")
+    ratio = traj.column("pg_norm_ratio")
     assert 0.05 < ratio.mean() < 1.0
     assert np.max(np.abs(traj.twist("sec_"))) < 1e-9
 

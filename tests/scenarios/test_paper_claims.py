@@ -73,7 +73,7 @@ def test_switched_schemes_converge_and_realise_the_secondary_task(run_scenario, 
         large = traj.column("error_norm") > 0.3  # above e1: P_lambda = P_||e||
         assert large.sum() >= 10
         # most of g goes through while ||e|| is large (P_e would pass none of it: full-rank J)
-        assert traj.column("secondary_ratio")[large].mean() > 0.5, name
+        assert traj.column("pg_norm_ratio")[large].mean() > 0.5, name
         assert np.max(np.abs(traj.twist("sec_")[-50:])) < 1e-6  # back to P_e = 0 at the end
     # eq 31 (beta) keeps the secondary task active for many more iterations than eq 29
     active_29 = compute_metrics(run_scenario(switched))["secondary_active_iterations"]

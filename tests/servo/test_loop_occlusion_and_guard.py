@@ -186,7 +186,7 @@ def test_without_g_or_with_g_zero_every_secondary_measure_is_zero():
     # nor 1. Kills `_secondary_measures` 3, 4, 11, 12 (the fraction or ‖g‖ of those cases 1.0).
     for g in (None, np.zeros(N)):
         traj = _loop(Plant(E0), Spy(g=g), max_iterations=1).run()
-        for column in ("secondary_ratio", "secondary_fraction", "g_norm"):
+        for column in ("pg_norm_ratio", "pg_along_g", "g_norm"):
             assert traj[column][0] == 0.0, (g, column)
 
 
@@ -197,8 +197,8 @@ def test_a_saturated_free_camera_row_scales_the_secondary_twist():
     secondary = [0, 0.1, 0.1, 0, 0, 0]
     traj = _loop(Plant(E0, scale=0.5), Spy(secondary=secondary, g=[0, 0.2, 0, 0, 0, 0]), max_iterations=1).run()
     np.testing.assert_allclose(traj.twist("sec_")[0], [0, 0.05, 0.05, 0, 0, 0], rtol=1e-15)
-    np.testing.assert_allclose(traj["secondary_ratio"][0], math.sqrt(2.0) / 2.0, rtol=1e-15)
-    np.testing.assert_allclose(traj["secondary_fraction"][0], 0.5, rtol=1e-15)
+    np.testing.assert_allclose(traj["pg_norm_ratio"][0], math.sqrt(2.0) / 2.0, rtol=1e-15)
+    np.testing.assert_allclose(traj["pg_along_g"][0], 0.5, rtol=1e-15)
     np.testing.assert_allclose(traj["g_norm"][0], 0.2, rtol=1e-15)
 
 

@@ -244,7 +244,7 @@ def test_fallback_iterations_are_counted_with_the_first_one_and_events_come_in_o
     ]
     np.testing.assert_array_equal(traj["fallback"], [1, 0, 0, 1, 0, 0])
     # without a secondary task there is no g: the ratio is 0. Kills: 1.0 for a missing g.
-    np.testing.assert_array_equal(traj["secondary_ratio"], np.zeros(6))
+    np.testing.assert_array_equal(traj["pg_norm_ratio"], np.zeros(6))
     # the plant's report wins over the loop's own facts of the same name
     assert dict(traj.extra_metrics) == {"taught_error_px": 0.5, "contacts": 2}
     assert not traj.has_secondary and traj.stop_reason is None and plant.halts == 0
@@ -268,7 +268,7 @@ def test_time_twists_and_the_saturation_factor_of_an_arm_row():
     np.testing.assert_allclose(traj.twist("sec_")[0], [0, 0.1, 0, 0, 0, 0], atol=1e-15)
     np.testing.assert_allclose(traj["saturation_scale"], [0.5, 0.5])
     # ‖P g‖ / ‖g‖ = 1 (P = I)
-    np.testing.assert_allclose(traj["secondary_ratio"], [1.0, 1.0])
+    np.testing.assert_allclose(traj["pg_norm_ratio"], [1.0, 1.0])
     # the applied joint velocities are the plant's (scaled) ones: 0.5·(−0.5, 0.1, 0, …)
     np.testing.assert_allclose(traj.block("qdot", N)[0], [-0.25, 0.05, 0, 0, 0, 0], atol=1e-15)
     # the measured joint positions, 0.1 + x_0. Kills: q not recorded (`q = None`, `q is None`).
@@ -283,7 +283,7 @@ def test_free_camera_rows_carry_the_saturation_factor_and_a_zero_g_has_ratio_0()
     plant = Plant(E0, scale=0.5)
     traj = _loop(plant, Scripted(tasks=("a task",)), max_iterations=1).run()
     np.testing.assert_allclose(traj.twist("main_")[0], [-0.25, 0, 0, 0, 0, 0])
-    assert traj["secondary_ratio"][0] == 0.0 and traj.has_secondary
+    assert traj["pg_norm_ratio"][0] == 0.0 and traj.has_secondary
 
 
 def test_a_converged_arm_row_logs_the_commanded_twists_unscaled():

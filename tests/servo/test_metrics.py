@@ -23,7 +23,7 @@ def _rows():
 
     put("error_norm", [0.5, 0.05, 0.3, 0.1])  # first 0.5, smallest 0.05, last 0.1
     put("projector_weight", [0.5, 0.6, 1.0, 0.0])  # > 0.5 in rows 1 and 2 (0.5 itself does not count)
-    put("secondary_ratio", [0.1, 0.2, 0.3, 0.4])  # mean 0.25
+    put("pg_norm_ratio", [0.1, 0.2, 0.3, 0.4])  # mean 0.25
     put("fallback", [0, 1, 1, 0])
     put("vx", [0, 3, 0, 0])
     put("vy", [0, 4, 0, 1])  # ‖v‖ = 5 in row 1
@@ -70,7 +70,7 @@ def test_chunks_give_the_same_reductions_as_the_whole_run():
     # non-empty chunk holds one active, one fallback and one band row. Kills: the first error / minimum
     # taken from a later chunk, counts (`+=` → `=`) or maxima not accumulated over the chunks.
     summary = RowSummary(COLUMNS, JOINTS, 0.1)
-    assert summary.mean_ratio() == 0.0  # no rows yet. Kills: the mean of no ratios, or 1.0 for it
+    assert summary.secondary_share() == 0.0  # no rows yet. Kills: the mean of no ratios, or 1.0 for it
     rows = _rows()
     for chunk in (rows[:2], rows[2:2], rows[2:]):
         summary.update(chunk)

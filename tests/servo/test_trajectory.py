@@ -11,8 +11,9 @@ import pytest
 
 from vsredund.config.docs import SECTIONS
 from vsredund.config.fields import describe
+from vsredund.metrics import RENAMED_METRICS, compute_metrics, current_metric
 from vsredund.record.files import read_trajectory_csv
-from vsredund.trajectory import Trajectory, TrajectoryRecorder, column_names, count_indexed
+from vsredund.trajectory import Trajectory, TrajectoryRecorder, column_names, count_indexed, current_column
 
 
 def _traj(rows=3):
@@ -141,6 +142,27 @@ def test_a_trajectory_csv_of_vsredund_0_1_is_read_under_todays_names_with_a_warn
         f"{path}: column names of vsredund 0.1.0 read under today's names (e0 → e_1, e1 → e_2, s0 → s_1, … "
         "(4 columns)); re-run the scenario to rewrite the file: this reading goes in the next release"
     )
+
+
+def test_the_secondary_columns_of_vsredund_0_1_are_read_under_todays_names(tmp_path):
+    path = tmp_path / "trajectory.csv"
+    path.write_text("iteration,secondary_ratio,secondary_fraction,g_norm\n", encoding="utf-8")
+    with pytest.warns(FutureWarning, match="secondary_ratio → pg_norm_ratio, secondary_fraction → pg_along_g"):
+        header, _ = read_trajectory_csv(path)
+    assert header == ["iteration", "pg_norm_ratio", "pg_along_g", "g_norm"]
+
+
+def test_every_renamed_name_is_one_a_run_writes():
+    """The old → new maps point at columns and metrics that exist (a typo there would read old files wrong)."""
+    columns = column_names(8, 7, occluder=True)
+    for old in ("e0", "e7", "s0", "s7", "secondary_ratio", "secondary_fraction"):
+        assert current_column(old) in columns, old
+    assert current_column("e_1") is None and current_column("q_1") is None and current_column("gain") is None
+    traj = Trajectory(
+        columns=columns, data=np.zeros((1, len(columns))), dt_s=0.1, s_star=np.zeros(8), has_secondary=True
+    )
+    produced = compute_metrics(traj)
+    assert all(current_metric(old) == new and new in produced for old, new in RENAMED_METRICS.items())
 
 
 def test_a_current_trajectory_csv_is_read_without_a_warning(tmp_path, recwarn):

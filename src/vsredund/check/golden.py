@@ -28,11 +28,13 @@ allowed in every spec. What each one accepts is :mod:`vsredund.check.compare`'s 
 from __future__ import annotations
 
 import json
+import warnings
 from pathlib import Path
 from typing import Any
 
 from vsredund.check.values import is_number
 from vsredund.errors import VsredundError
+from vsredund.metrics import current_metric
 from vsredund.resources import package_dir, source_checkout
 
 DETERMINISTIC, RENDERED = "deterministic", "rendered"
@@ -93,9 +95,29 @@ def load_golden(path: Path, name: str | None = None) -> dict[str, Any] | None:
         raise GoldenError(f'{path}: "scenario" is {golden.get("scenario")!r}, expected {name!r} (the file stem)')
     if "quick" in golden and not isinstance(golden["quick"], bool):
         raise GoldenError(f'{path}: "quick" must be true or false')
+    golden["metrics"] = _current_names(path, golden["metrics"])
     for metric, spec in golden["metrics"].items():
         validate_spec(str(path), metric, spec)
     return golden
+
+
+def _current_names(path: Path, specs: dict[str, Any]) -> dict[str, Any]:
+    """`specs` with the metrics vsredund 0.1.0 named otherwise under today's names (same order), with a
+    FutureWarning: a user's golden file keeps comparing until the next release, and ``--update`` rewrites it."""
+    renamed = {old: new for old in specs if (new := current_metric(old)) is not None}
+    if not renamed:
+        return specs
+    for old, new in renamed.items():
+        if new in specs:
+            raise GoldenError(f"{path}: metric {old!r} is the old name of {new!r}, which the file lists too")
+    pairs = ", ".join(f"{old} → {new}" for old, new in renamed.items())
+    warnings.warn(
+        f"{path}: metric names of vsredund 0.1.0 compared under today's names ({pairs}); `vsredund check "
+        "--update` rewrites the file: this reading goes in the next release",
+        FutureWarning,
+        stacklevel=3,
+    )
+    return {renamed.get(metric, metric): spec for metric, spec in specs.items()}
 
 
 def format_golden(golden: dict[str, Any]) -> str:

@@ -177,8 +177,8 @@ def compiled_control_law(
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], dict[str, float]]:
     """The compiled redundancy law for an arm: (q̇, q̇_main, P·g, scalars) for e (k), J (k×n), g (n or None).
 
-    ``scalars``: error_norm, switch_weight, law_weight, projector_weight, gain, fallback, secondary_ratio,
-    secondary_fraction, g_norm (the logged quantities of :class:`vsredund.control.ControlStep`). For
+    ``scalars``: error_norm, switch_weight, law_weight, projector_weight, gain, fallback, pg_norm_ratio,
+    pg_along_g, g_norm (the logged quantities of :class:`vsredund.control.ControlStep`). For
     secondary tasks that do not read P (constant twist or joint velocity, gradient joint-limit avoidance).
     Needs numba.
     """

@@ -1,7 +1,7 @@
 """`vsredund sweep-report`: a sweep's results per grid cell, the paired differences between cells, a figure.
 
 Per cell: the convergence rate with its 95 % Wilson interval, the 5/50/95 % quantiles of the iterations of
-the converged runs, the share of g realised (``secondary_share``: mean and median), the smallest joint margin
+the converged runs, the secondary share (``secondary_share``: mean and median), the smallest joint margin
 where the plant has joints, and the outcomes (status and stop reasons). Per pair of cells, over the draws both
 ran without error (the same start poses and draws, see :mod:`vsredund.sweep.sampling`): McNemar's exact
 test on convergence, and sign tests on the iterations (draws both converged) and on the share of g.

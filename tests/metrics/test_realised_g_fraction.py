@@ -1,4 +1,4 @@
-"""realised_secondary_fraction: (P g)·g / ‖g‖² logged per iteration; over the run Σ (P g)·g / Σ ‖g‖², chunk by chunk."""
+"""realised_g_fraction: (P g)·g / ‖g‖² per iteration (pg_along_g); over the run Σ (P g)·g / Σ ‖g‖², in chunks."""
 
 from __future__ import annotations
 
@@ -29,7 +29,7 @@ def test_the_fraction_is_the_share_of_g_in_the_range_of_the_classic_projector():
 def _rows(fractions: list[float], g_norms: list[float]) -> tuple[list[str], np.ndarray]:
     columns = column_names(8, None)
     rows = np.zeros((len(fractions), len(columns)))
-    rows[:, columns.index("secondary_fraction")] = fractions
+    rows[:, columns.index("pg_along_g")] = fractions
     rows[:, columns.index("g_norm")] = g_norms
     return columns, rows
 
@@ -43,15 +43,15 @@ def test_the_run_fraction_weighs_each_iteration_by_g_squared_and_does_not_depend
     chunked = RowSummary(columns, None, None)
     for chunk in (rows[:1], rows[1:3], rows[3:]):
         chunked.update(chunk)
-    assert whole.mean_fraction() == pytest.approx(4.26 / 13.01, abs=1e-15)
-    assert chunked.mean_fraction() == whole.mean_fraction()
+    assert whole.realised_g_fraction() == pytest.approx(4.26 / 13.01, abs=1e-15)
+    assert chunked.realised_g_fraction() == whole.realised_g_fraction()
 
 
 def test_a_run_where_g_is_zero_all_along_has_fraction_zero():
     columns, rows = _rows([0.0, 0.0], [0.0, 0.0])
     summary = RowSummary(columns, None, None)
     summary.update(rows)
-    assert summary.mean_fraction() == 0.0
+    assert summary.realised_g_fraction() == 0.0
 
 
 def test_iterations_where_g_is_round_off_do_not_count():
@@ -59,4 +59,4 @@ def test_iterations_where_g_is_round_off_do_not_count():
     columns, rows = _rows([0.5, 0.97], [1.0, 1e-14])
     summary = RowSummary(columns, None, None)
     summary.update(rows)
-    assert summary.mean_fraction() == pytest.approx(0.5, abs=1e-12)
+    assert summary.realised_g_fraction() == pytest.approx(0.5, abs=1e-12)
