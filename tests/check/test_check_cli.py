@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 import re
 import shlex
+import warnings
 
 import pytest
 from check_helpers import BASE, copy_scenario, golden_copy, read_report
@@ -161,3 +162,23 @@ def test_bad_input_exits_2_before_running(tmp_path, capsys):
     with pytest.raises(SystemExit) as exc:
         main(["check", "--jobs", "0"])
     assert exc.value.code == 2
+
+
+def test_a_golden_file_of_vsredund_0_1_passes_with_one_warning_line_and_update_renames_it(tmp_path, capsys):
+    gdir = golden_copy(tmp_path, BASE)
+    path = gdir / f"{BASE}.json"
+    text = path.read_text(encoding="utf-8")
+    assert '"realised_g_fraction"' in text
+    path.write_text(text.replace('"realised_g_fraction"', '"realised_secondary_fraction"'), encoding="utf-8")
+    shown_by = warnings.showwarning
+    assert main(["check", BASE, "--golden", str(gdir)]) == 0
+    assert warnings.showwarning is shown_by  # main's one-line display ends with it
+    err = capsys.readouterr().err.splitlines()
+    warning = [line for line in err if "warning" in line]
+    assert warning == [
+        f"vsredund: warning: {path}: metric names of vsredund 0.1.0 compared under today's names "
+        "(realised_secondary_fraction → realised_g_fraction); `vsredund check --update` rewrites the file: "
+        "this reading goes in the next release"
+    ]
+    assert main(["check", BASE, "--golden", str(gdir), "--update"]) == 0
+    assert path.read_text(encoding="utf-8") == text  # the bundled file again, byte for byte

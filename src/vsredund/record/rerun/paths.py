@@ -18,7 +18,7 @@ the plant's link name escaped::
     world/camera_path/<b>                  LineStrips3D, camera centre path, same blocks
     world/robot/<link>                     Transform3D T_world_link (arms with link geometry)
     world/robot/<link>/mesh_<i>            Transform3D T_link_mesh + Mesh3D (static)
-    plots/error                            Scalars (2N series e0…), e = s − s* (normalised coordinates)
+    plots/error                            Scalars (2N series e_1…), e = s − s* (normalised coordinates)
     plots/error_norm                       Scalars, ‖e‖
     plots/switch_weight                    Scalars, λ̄(‖e‖) of eq 25
     plots/gain                             Scalars, λ of the iteration (the β schedule of eq 30 shows here)
