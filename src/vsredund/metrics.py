@@ -5,8 +5,9 @@ that re-running a free-camera or kinematic scenario gives bit-identical metrics.
 
 :class:`RowSummary` reduces the rows chunk by chunk, so that a run streamed to disk (whose rows are not kept
 in memory) gets the same metrics as one kept whole: every metric is a first/last/min/max/count, exact over
-any split into chunks, except the mean of ``secondary_share``, for which its column is kept (8 bytes per
-iteration) and averaged once at the end, exactly as over the whole column.
+any split into chunks, except two. ``secondary_share`` is a mean: its column is kept (8 bytes per iteration)
+and averaged once at the end, exactly as over the whole column; ``realised_g_fraction`` is a ratio of two
+sums, accumulated chunk by chunk (a split changes only the order of the additions).
 
 **The secondary task's measures**, each defined here once. g is the secondary tasks' motion before the
 projector (a camera twist for the free camera, joint velocities on an arm; ``g_k`` at iteration k) and P g
@@ -33,7 +34,7 @@ a run without a secondary task.
     g that was realised along g, each iteration weighted by ‖g_k‖², so not diluted by iterations without g,
     and iterations where g is tiny (a ratio of round-off) weigh nothing.
 
-``secondary_share`` is the headline number (the issue's name; what ``vsredund run``, ``compare`` and the
+``secondary_share`` is the headline number (its name since issue 2; what ``vsredund run``, ``compare`` and the
 sweep report show); ``realised_g_fraction`` is its complement that sees g's size (halving g where P
 passes it and doubling it where P blocks it moves it, not ``secondary_share``). The names of vsredund
 0.1.0: :data:`RENAMED_METRICS` and :func:`vsredund.trajectory.current_column`.

@@ -83,7 +83,8 @@ def current_column(name: str) -> str | None:
 def column_names(n_features: int, n_joints: int | None, occluder: bool = False) -> list[str]:
     """CSV column order. Twists are camera-frame (m/s, rad/s); ``e_i`` = s_i − s*_i, ``s_i`` normalised
     coordinates (i = 1 … k); an arm's ``q_i`` [rad] and ``qdot_i`` [rad/s] (i = 1 … n); with an occluder,
-    ``occlusion_margin_px``: its image's smallest margin to a feature (NaN while not in view)."""
+    ``occlusion_margin_px``: its image's smallest margin to a feature (NaN while not in view). The secondary
+    task's ``pg_norm_ratio``, ``pg_along_g`` and ``g_norm`` are defined in :mod:`vsredund.metrics`."""
     names = [
         *_SCALARS,
         *TWIST,
