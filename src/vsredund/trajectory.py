@@ -91,11 +91,9 @@ class Trajectory:
         return self.column(name)
 
     def to_pandas(self) -> Any:
-        """A pandas DataFrame of the rows, indexed by iteration (pandas is an optional dependency)."""
-        try:
-            import pandas as pd
-        except ImportError:
-            raise ImportError("Trajectory.to_pandas() needs pandas: pip install pandas") from None
+        """A pandas DataFrame of the rows, indexed by iteration (pandas is imported here: a run does not need it)."""
+        import pandas as pd
+
         frame = pd.DataFrame(self.data, columns=self.columns)
         frame["iteration"] = frame["iteration"].astype(int)
         return frame.set_index("iteration")

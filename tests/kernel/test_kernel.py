@@ -140,5 +140,5 @@ def test_without_numba_the_compiled_engine_falls_back_with_one_line(tmp_path):
     out = tmp_path / "data.npy"
     proc = subprocess.run([sys.executable, "-c", script, str(out)], capture_output=True, text=True, check=True)
     lines = proc.stderr.strip().splitlines()
-    assert len(lines) == 1 and "numba is not installed" in lines[0] and "numpy reference" in lines[0]
+    assert len(lines) == 1 and "numba cannot be imported" in lines[0] and "numpy reference" in lines[0]
     np.testing.assert_array_equal(np.load(out), numpy_reference("paper-case2b").data)

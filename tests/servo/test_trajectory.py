@@ -3,7 +3,6 @@ with expectations written by hand (the surviving mutants of trajectory.py they k
 
 from __future__ import annotations
 
-import sys
 from types import SimpleNamespace
 
 import numpy as np
@@ -27,7 +26,6 @@ def test_an_unknown_column_is_a_key_error_listing_the_columns():
 
 
 def test_to_pandas_is_indexed_by_the_integer_iteration():
-    pytest.importorskip("pandas", reason="pandas is an optional dependency")
     traj = _traj()
     traj.data[:, 0] = [0.0, 1.0, 2.0]
     frame = traj.to_pandas()
@@ -35,12 +33,6 @@ def test_to_pandas_is_indexed_by_the_integer_iteration():
     assert frame.index.name == "iteration" and frame.index.dtype.kind == "i" and list(frame.index) == [0, 1, 2]
     assert list(frame.columns) == traj.columns[1:]
     np.testing.assert_array_equal(frame.to_numpy(), traj.data[:, 1:])
-
-
-def test_to_pandas_without_pandas_says_how_to_get_it(monkeypatch):
-    monkeypatch.setitem(sys.modules, "pandas", None)  # `import pandas` now raises ImportError
-    with pytest.raises(ImportError, match=r"^Trajectory\.to_pandas\(\) needs pandas: pip install pandas$"):
-        _traj().to_pandas()
 
 
 def test_block_and_twist_slice_columns_by_name():

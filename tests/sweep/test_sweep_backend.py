@@ -23,7 +23,7 @@ def test_without_numba_the_default_engine_is_numpy_with_a_note(monkeypatch):
     assert not numba_installed()
     assert select_engine(None) == ("numpy", vsredund.run, NO_NUMBA)
     assert select_engine("compiled") == ("numpy", vsredund.run, NO_NUMBA)
-    assert "numba is not installed" in NO_NUMBA
+    assert "numba cannot be imported" in NO_NUMBA
 
 
 def test_the_engine_choice_does_not_import_numba_in_the_parent():
@@ -38,7 +38,8 @@ def test_the_engine_choice_does_not_import_numba_in_the_parent():
 
 
 def test_prepare_worker_loads_the_kernel_only_for_the_compiled_engine():
-    numba = pytest.importorskip("numba", reason="numba is not installed (the 'compiled' extra)")
+    import numba  # a dependency of vsredund
+
     from vsredund.kernel import loop
 
     prepare_worker(vsredund.run)  # the numpy engine: nothing to load

@@ -1,4 +1,4 @@
-"""numba, when it is installed (the ``compiled`` extra); otherwise the kernel runs on the numpy reference.
+"""numba (a dependency of vsredund); where it cannot be imported, the kernel runs on the numpy reference.
 
 ``njit`` compiles with ``cache=True``: the machine code is stored next to the module (``__pycache__``), so a
 fresh process loads it instead of compiling again.
@@ -18,8 +18,8 @@ except ImportError:  # the fallback is tested by hiding numba from the import sy
 
 NUMBA_AVAILABLE = numba is not None
 FALLBACK_MESSAGE = (
-    "vsredund: numba is not installed (pip install 'vsredund[compiled]'): the compiled engine runs on the "
-    "numpy reference"
+    "vsredund: numba cannot be imported (a dependency of vsredund: reinstall vsredund): the compiled engine "
+    "runs on the numpy reference"
 )
 
 

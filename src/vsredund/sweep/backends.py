@@ -113,7 +113,7 @@ class DaskBackend:
         try:
             from distributed import Client
         except ImportError:
-            raise VsredundError("--scheduler needs Dask distributed: pip install -e '.[distributed]'") from None
+            raise VsredundError("--scheduler needs Dask distributed: pip install 'vsredund[distributed]'") from None
         try:
             self._client = Client(self.address, timeout=self.connect_timeout_s)
         except (OSError, TimeoutError) as exc:

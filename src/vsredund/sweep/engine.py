@@ -13,7 +13,10 @@ __all__ = ["ENGINES", "NO_NUMBA", "Runner", "numba_installed", "prepare_worker",
 
 ENGINES = ("numpy", "compiled")
 Runner = Callable[[Scenario], Result]
-NO_NUMBA = "vsredund sweep: numba is not installed (pip install 'vsredund[compiled]'): the runs use the numpy reference"
+NO_NUMBA = (
+    "vsredund sweep: numba cannot be imported (a dependency of vsredund: reinstall vsredund): the runs use the "
+    "numpy reference"
+)
 
 
 def run_compiled(scenario: Scenario) -> Result:
