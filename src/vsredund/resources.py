@@ -1,4 +1,5 @@
-"""The files vsredund ships inside its package, ``vsredund/data/``: the bundled scenarios and the robot models.
+"""The files vsredund ships inside its package, ``vsredund/data/``: the bundled scenarios, the bundled sweep
+specs and the robot models.
 
 They are found through :mod:`importlib.resources`, so a checkout, an editable install and a wheel installed in
 any prefix read the same files, and nothing walks up from ``__file__`` to guess where a repository is.
@@ -16,6 +17,7 @@ from vsredund.errors import ModelError, ScenarioError, VsredundError
 _PACKAGE = "vsredund"
 _DATA = "data"
 _SCENARIOS = "scenarios"
+_SWEEPS = "sweeps"
 _MODELS = "models"
 ROBOT_FILE = "robot.toml"  # one per robot folder under models/
 
@@ -46,6 +48,16 @@ def bundled_scenarios_dir() -> Path:
 def bundled_scenario_paths() -> dict[str, Path]:
     """{scenario name (file stem): path} of the bundled scenarios, sorted by name."""
     return {p.stem: p for p in sorted(bundled_scenarios_dir().glob("*.toml"))}
+
+
+def bundled_sweeps_dir() -> Path:
+    """``vsredund/data/sweeps/``: one sweep spec (TOML) per bundled sweep, named after it."""
+    return _data_subdir(_SWEEPS, VsredundError)
+
+
+def bundled_sweep_paths() -> dict[str, Path]:
+    """{sweep name (file stem): path} of the bundled sweep specs, sorted by name."""
+    return {p.stem: p for p in sorted(bundled_sweeps_dir().glob("*.toml"))}
 
 
 def models_dir() -> Path:

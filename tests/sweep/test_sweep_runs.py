@@ -71,11 +71,8 @@ def test_kinematic_arm_sweep_equals_the_api(tmp_path):
 def test_the_compiled_engine_gives_the_numpy_rows_to_round_off(tmp_path):
     """The sweep's default engine: the kernel's metrics equal the numpy reference's (counts exactly, floats
     to 1e-12 relative: the kernel agrees with the reference to 1e-12 in every logged column)."""
-    from vsredund.kernel import NUMBA_AVAILABLE
     from vsredund.sweep.engine import run_compiled, select_engine
 
-    if not NUMBA_AVAILABLE:
-        pytest.skip("numba is not installed (the 'compiled' extra)")
     assert select_engine(None)[0] == "compiled"
     spec = load_spec(write_spec(tmp_path, FAST_SPEC.format(runs=5)))
     run_sweep(spec, tmp_path / "compiled", LocalBackend(1), run_compiled, progress=False)
@@ -116,7 +113,7 @@ def test_cli_sweep_then_report(tmp_path, capsys):
     assert main(["sweep", str(path), "--out", str(out), "--workers", "1", "--engine", "compiled"]) == 0
     captured = capsys.readouterr()
     assert "8 rows, 8 distinct runs, 0 already done" in captured.err
-    assert "run/s" in captured.err  # the progress bar
+    assert "\r" not in captured.err  # no progress bar: stderr is not a terminal (tests/sweep/test_sweep_edges.py)
     assert pq.read_table(out / "results.parquet").num_rows == 8
     # run again: everything is done, nothing runs
     assert main(["sweep", str(path), "--out", str(out), "--workers", "1", "--no-progress"]) == 0

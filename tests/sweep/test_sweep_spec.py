@@ -27,7 +27,22 @@ GOOD = FAST_SPEC.format(runs=3)
             GOOD.replace('["classic", "switched"]', '["classic", "sideways"]'),
             "[grid] 'controller.projector' = 'sideways'",
         ),
-        (GOOD.replace('"controller.projector"', '"controller.projektor"'), "[controller] projektor: unknown key"),
+        (
+            GOOD.replace('"controller.projector"', '"controller.projektor"'),
+            "[grid] 'controller.projektor': unknown key (did you mean 'controller.projector'? [controller] has law,",
+        ),
+        (  # a grid's table setting a key that [random] draws: one would silently override the other
+            GOOD.replace('"controller.projector" = ["classic", "switched"]', '"controller" = [{ gain = 1.0 }]'),
+            "'controller.gain' is in both [grid] and [random]",
+        ),
+        (
+            GOOD.replace("max_iterations = 250", "controller = { gain = 0.5 }"),
+            "'controller.gain' is in both [set] and [random]",
+        ),
+        (
+            GOOD.replace('["classic", "switched"]', "[{}]").replace('"controller.projector"', '"controller"'),
+            "[grid] 'controller' = {} sets no key",
+        ),
         (GOOD.replace('["classic", "switched"]', "[]"), "must be a non-empty list"),
         (GOOD.replace("uniform = [0.8, 1.2]", "uniform = [1.2, 0.8]"), "needs low < high"),
         (GOOD.replace("uniform = [0.8, 1.2]", "normal = [1, 0.1]"), "[random] 'controller.gain': unknown key 'normal'"),

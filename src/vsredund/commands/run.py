@@ -19,13 +19,22 @@ ORDER = 0
 
 
 def _cmd_list(args: argparse.Namespace) -> int:
+    import tomllib
+
     from vsredund.config import load_scenario, scenario_paths
+    from vsredund.resources import bundled_sweep_paths
 
     paths = scenario_paths()
-    width = max((len(n) for n in paths), default=0)
+    sweeps = bundled_sweep_paths()
+    width = max((len(n) for n in [*paths, *sweeps]), default=0)
     for name, path in paths.items():
         scenario = load_scenario(path)
         print(f"{name:<{width}}  {scenario.plant:<11}  {scenario.description}")
+    if sweeps:
+        print("\nsweeps (vsredund sweep NAME --out DIR):")
+        for name, path in sweeps.items():
+            description = tomllib.loads(path.read_text(encoding="utf-8")).get("description", "")
+            print(f"{name:<{width}}  {'sweep':<11}  {description}")
     return EXIT_OK
 
 
@@ -115,8 +124,8 @@ def _fmt(value: float | None) -> str:
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "list",
-        help="list the bundled scenarios",
-        description="List the bundled scenarios: name, plant and a one-line description.",
+        help="list the bundled scenarios and sweeps",
+        description="List the bundled scenarios (name, plant and a one-line description), then the bundled sweeps.",
     )
     p.set_defaults(func=_cmd_list)
 

@@ -1,20 +1,26 @@
 """Run a sweep: plan every variant (all validated first), skip the runs already done in DIR, run the rest on
-a backend with a progress bar on stderr, and write DIR/results.parquet."""
+a backend with its progress on stderr, and write DIR/results.parquet.
+
+The progress is a bar (tqdm) where stderr is a terminal; in a log file or a pipe, where a bar's carriage
+returns would pile up, a plain line at most every ``LOG_PERIOD_S``."""
 
 from __future__ import annotations
 
 import sys
+import time
 from pathlib import Path
-from typing import TextIO
+from typing import Any, TextIO
 
 from vsredund.provenance import versions
 from vsredund.sweep.backends import Backend
 from vsredund.sweep.engine import Runner
 from vsredund.sweep.results import PartWriter, compact_parts, read_outcomes, write_results
-from vsredund.sweep.spec import SweepSpec, grid_columns, plan_runs
+from vsredund.sweep.spec import SweepSpec, plan_runs
 from vsredund.sweep.worker import ERROR
 
-__all__ = ["run_sweep"]
+__all__ = ["LOG_PERIOD_S", "run_sweep"]
+
+LOG_PERIOD_S = 30.0  # a line in a log every half minute: a long sweep shows it is alive, a short one stays quiet
 
 
 def run_sweep(
@@ -27,8 +33,8 @@ def run_sweep(
     progress: bool = True,
     log: TextIO | None = None,
 ) -> Path:
-    """Run what is not done yet and return the path of results.parquet; messages and progress go to `log`
-    (default: stderr)."""
+    """Run what is not done yet and return the path of results.parquet; messages and progress (unless
+    `progress` is False) go to `log` (default: stderr)."""
     log = log or sys.stderr
     backend.start(runner)  # the workers start (import, load the kernel) while the plan is made
     try:
@@ -53,22 +59,17 @@ def _run(
     failures = sum(done[run_id]["status"] == ERROR for run_id in distinct if run_id in done)
     recorded = dict(done)  # every outcome in DIR, as read_outcomes would give it once the parts are flushed
     writer = PartWriter(out_dir)
-    from tqdm import tqdm
-
-    with tqdm(
-        total=len(distinct), initial=len(distinct) - len(todo), file=log, unit="run", disable=not progress
-    ) as bar:
-        bar.set_postfix(failures=failures)
-        try:
-            for outcomes in backend.run(todo, runner):
-                writer.add(outcomes)
-                for outcome in outcomes:
-                    recorded.setdefault(outcome["run_id"], outcome)
-                failures += sum(o["status"] == ERROR for o in outcomes)
-                bar.update(len(outcomes))
-                bar.set_postfix(failures=failures)
-        finally:  # interrupted or not, what finished is on disk for the next attempt
-            writer.flush()
+    shown = _Progress(log, progress, len(distinct), len(distinct) - len(todo), failures)
+    try:
+        for outcomes in backend.run(todo, runner):
+            writer.add(outcomes)
+            for outcome in outcomes:
+                recorded.setdefault(outcome["run_id"], outcome)
+            failures += sum(o["status"] == ERROR for o in outcomes)
+            shown.update(len(outcomes), failures)
+    finally:  # interrupted or not, what finished is on disk for the next attempt
+        shown.close()
+        writer.flush()
     compact_parts(out_dir, list(recorded.values()))
     meta = {
         "spec": str(spec.path),
@@ -77,10 +78,45 @@ def _run(
         "seed": spec.seed,
         "runs": spec.runs,
         "engine": engine,
-        "grid_columns": grid_columns(spec, plan),
+        "grid_columns": spec.grid_columns(),
         "random_columns": list(spec.random),
+        "cells": spec.cell_labels(),
         "versions": versions(),  # of this process's installation (the runs carry no provenance each)
     }
     if failures:
         print(f"vsredund sweep: {failures} of {len(distinct)} runs raised (status 'error')", file=log)
     return write_results(out_dir, plan, recorded, meta)
+
+
+class _Progress:
+    """A tqdm bar where `log` is a terminal, else a plain line at most every LOG_PERIOD_S; nothing when not
+    `enabled` (--no-progress)."""
+
+    def __init__(self, log: TextIO, enabled: bool, total: int, done: int, failures: int) -> None:
+        self.log, self.total, self.done, self.failures = log, total, done, failures
+        self.lines = enabled and not log.isatty()
+        self._start_done, self._t0 = done, time.monotonic()
+        self._last = self._t0
+        self.bar: Any = None
+        if enabled and not self.lines:
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=total, initial=done, file=log, unit="run")
+            self.bar.set_postfix(failures=failures)
+
+    def update(self, finished: int, failures: int) -> None:
+        self.done += finished
+        self.failures = failures
+        if self.bar is not None:
+            self.bar.update(finished)
+            self.bar.set_postfix(failures=failures)
+        elif self.lines and time.monotonic() - self._last >= LOG_PERIOD_S:
+            self._last = now = time.monotonic()
+            rate = (self.done - self._start_done) / max(now - self._t0, 1e-9)
+            left = f", about {(self.total - self.done) / rate:.0f} s left" if rate > 0 else ""
+            print(f"vsredund sweep: {self.done} of {self.total} runs done, {failures} raised{left}", file=self.log)
+            self.log.flush()
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()

@@ -112,12 +112,6 @@ def compact_parts(out_dir: Path, outcomes: Sequence[Outcome]) -> None:
             path.unlink()
 
 
-def _cell_label(run: PlannedRun, grid_columns: Sequence[str]) -> str:
-    if not grid_columns:
-        return "all"
-    return ", ".join(f"{column.rsplit('.', 1)[-1]}={run.params.get(column)}" for column in grid_columns)
-
-
 def _plain_metric(value: Any) -> Any:
     return json.dumps(value) if isinstance(value, list | dict) else value
 
@@ -125,12 +119,11 @@ def _plain_metric(value: Any) -> Any:
 def write_results(
     out_dir: Path, plan: Sequence[PlannedRun], outcomes: dict[str, Outcome], meta: dict[str, Any]
 ) -> Path:
-    """DIR/results.parquet: a row per planned (cell, draw), joined with its run's outcome."""
-    grid_columns: list[str] = meta["grid_columns"]
-    labels: dict[int, str] = {}
+    """DIR/results.parquet: a row per planned (cell, draw), joined with its run's outcome; `meta` (the table's
+    metadata) holds the cells' labels, ``meta["cells"][cell]``."""
+    labels: list[str] = meta["cells"]
     rows = []
     for run in plan:
-        labels.setdefault(run.cell, _cell_label(run, grid_columns))
         outcome = outcomes[run.run_id]
         metrics = json.loads(outcome["metrics_json"]) if outcome["metrics_json"] is not None else {}
         row: dict[str, Any] = {"run_id": run.run_id, "cell": run.cell, "cell_label": labels[run.cell]}
@@ -148,8 +141,7 @@ def write_results(
         index = table.schema.get_field_index(name)
         if table.schema.field(index).type == pa.null():
             table = table.set_column(index, name, table.column(index).cast(pa.string()))
-    full_meta = {**meta, "cells": [labels[c] for c in sorted(labels)]}
-    table = table.replace_schema_metadata({META_KEY: json.dumps(full_meta).encode("utf-8")})
+    table = table.replace_schema_metadata({META_KEY: json.dumps(meta).encode("utf-8")})
     path = out_dir / RESULTS_FILE
     _write_atomically(table, path)
     return path

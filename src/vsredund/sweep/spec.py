@@ -13,16 +13,25 @@ checked through :meth:`Scenario.with_` before any run starts.
     "controller.gain" = { uniform = [0.3, 0.8] }
     "controller.e1" = { choice = [0.2, 0.3] }
 
+A spec is named like a scenario: ``vsredund sweep case2-start-ball`` is a bundled spec
+(``vsredund/data/sweeps/``), anything ending in ``.toml`` or holding a ``/`` is a path (:func:`resolve_spec`).
+
+Each grid cell is labelled by the values the grid gives it (``projector=switched, gain_schedule=beta``), never
+by a drawn value: a random key inside a grid's table (grid ``"controller"``, random ``"controller.gain"``) is
+a column of its own, not part of the cell.
+
 A run is identified by ``run_id``: the first 16 hex digits of the sha256 of the canonical JSON of its
 resolved config (``Scenario.to_mapping()``), so identical configs share one run whatever produced them.
 """
 
 from __future__ import annotations
 
+import difflib
 import hashlib
 import itertools
 import json
 import math
+import os
 import tomllib
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
@@ -31,9 +40,10 @@ from typing import Any, TypeGuard
 
 from vsredund.config import Scenario, load_scenario, resolve_scenario
 from vsredund.errors import ScenarioError, VsredundError
+from vsredund.resources import bundled_sweep_paths
 from vsredund.sweep.sampling import Choice, Distribution, PoseBall, Uniform, key_generator
 
-__all__ = ["PlannedRun", "SpecError", "SweepSpec", "grid_columns", "load_spec", "parse_spec", "plan_runs", "run_id_of"]
+__all__ = ["PlannedRun", "SpecError", "SweepSpec", "load_spec", "parse_spec", "plan_runs", "resolve_spec", "run_id_of"]
 
 _TOP_KEYS = ("base", "seed", "runs", "description", "set", "grid", "random")
 _POSE_BALL_KEYS = ("around", "translation_m", "rotation_deg")
@@ -60,6 +70,24 @@ class SweepSpec:
         keys = list(self.grid)
         return [dict(zip(keys, values, strict=True)) for values in itertools.product(*self.grid.values())]
 
+    def grid_columns(self) -> list[str]:
+        """The dotted keys the grid sets, in file order: a table-valued entry gives one per sub-key any of its
+        values sets (every cell has each column, with its resolved value where its own table leaves it out)."""
+        columns = (column for key, values in self.grid.items() for value in values for column, _ in _leaves(key, value))
+        return list(dict.fromkeys(columns))
+
+    def cell_labels(self) -> list[str]:
+        """Per cell, what its grid values set: ``projector=switched, gain_schedule=beta`` (each key by its last
+        part, or in full where two grid columns share one); ``all`` without a grid."""
+        columns = self.grid_columns()
+        last = [column.rsplit(".", 1)[-1] for column in columns]
+        short = {c: name if last.count(name) == 1 else c for c, name in zip(columns, last, strict=True)}
+        labels = []
+        for cell in self.cells():
+            parts = [f"{short[column]}={value}" for key, v in cell.items() for column, value in _leaves(key, v)]
+            labels.append(", ".join(parts) or "all")
+        return labels
+
 
 @dataclass(frozen=True)
 class PlannedRun:
@@ -82,18 +110,43 @@ def _digest(canonical: str) -> str:
     return hashlib.sha256(canonical.encode("utf-8")).hexdigest()[:16]
 
 
-def load_spec(path: Path | str) -> SweepSpec:
-    path = Path(path)
+def resolve_spec(name_or_path: Path | str) -> Path:
+    """A bundled sweep's name or a path to a spec file. A name ending in ``.toml`` or holding a path separator
+    is a path and must be a file; any other is a bundled name first (a folder or file of that name in the
+    working directory never shadows it), then a file of that name."""
+    text = str(name_or_path)
+    candidate = Path(text)
+    if candidate.suffix == ".toml" or os.sep in text or "/" in text:
+        if not candidate.is_file():
+            raise SpecError(f"{candidate}: no such sweep spec file")
+        return candidate
+    known = bundled_sweep_paths()
+    if text in known:
+        return known[text]
+    if candidate.is_file():
+        return candidate
+    close = difflib.get_close_matches(text, list(known), n=3)
+    hint = f" (did you mean {' or '.join(repr(c) for c in close)}?)" if close else ""
+    raise SpecError(
+        f"unknown sweep {text!r}{hint}: give a bundled sweep ({', '.join(known)}; `vsredund list` shows them) "
+        "or a path to a .toml spec"
+    )
+
+
+def load_spec(spec: Path | str, runs: int | None = None) -> SweepSpec:
+    """Read and validate a spec, named or by path (:func:`resolve_spec`); `runs` replaces the spec's
+    ``runs`` (the command's ``--runs``: the first draws of the same sweep, see vsredund.sweep.sampling)."""
+    path = resolve_spec(spec)
     try:
         raw = tomllib.loads(path.read_text(encoding="utf-8"))
     except OSError as exc:
         raise SpecError(f"{path}: cannot read sweep spec ({exc.strerror})") from None
     except tomllib.TOMLDecodeError as exc:
         raise SpecError(f"{path}: not valid TOML ({exc})") from None
-    return parse_spec(raw, path)
+    return parse_spec(raw, path, runs)
 
 
-def parse_spec(raw: Mapping[str, Any], path: Path) -> SweepSpec:
+def parse_spec(raw: Mapping[str, Any], path: Path, runs: int | None = None) -> SweepSpec:
     fail = _failer(path)
     unknown = [k for k in raw if k not in _TOP_KEYS]
     if unknown:
@@ -107,6 +160,8 @@ def parse_spec(raw: Mapping[str, Any], path: Path) -> SweepSpec:
         table = raw.get(name, {})
         if not isinstance(table, dict):
             raise fail(f"[{name}] must be a table of dotted scenario keys, got {table!r}")
+        if name in ("grid", "random") and name in raw and not table:  # it would silently run without it
+            raise fail(f"[{name}] is empty: give it at least one dotted scenario key, or leave [{name}] out")
         tables[name] = table
     random_spec = tables["random"]
     seed = raw.get("seed")
@@ -115,18 +170,34 @@ def parse_spec(raw: Mapping[str, Any], path: Path) -> SweepSpec:
     seed = 0 if seed is None else seed
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise fail(f"seed must be an integer >= 0, got {seed!r}")
-    runs = raw.get("runs", 1)
+    if runs is not None and (isinstance(runs, bool) or not isinstance(runs, int) or runs < 1):  # the command's
+        raise SpecError(f"--runs must be an integer >= 1 (draws per grid cell), got {runs!r}")
+    given_runs = f"runs = {raw.get('runs', 1)}" if runs is None else f"--runs {runs}"
+    runs = raw.get("runs", 1) if runs is None else runs
     if isinstance(runs, bool) or not isinstance(runs, int) or runs < 1:
         raise fail(f"runs must be an integer >= 1 (draws per grid cell), got {runs!r}")
     if runs > 1 and not random_spec:
-        raise fail(f"runs = {runs} without [random] would repeat identical configs: give [random] or runs = 1")
+        raise fail(f"{given_runs} without [random] would repeat identical configs: give [random] or runs = 1")
     description = raw.get("description", "")
     if not isinstance(description, str):
         raise fail(f"description must be a string, got {description!r}")
-    for a, b in (("set", "grid"), ("set", "random"), ("grid", "random")):
-        both = sorted(set(tables[a]) & set(tables[b]))
-        if both:
-            raise fail(f"{both[0]!r} is in both [{a}] and [{b}]: give each key in one table")
+    for key, values in tables["grid"].items():
+        if not isinstance(values, list) or not values:
+            raise fail(f"[grid] {key!r} must be a non-empty list of values, got {values!r}")
+        empty = next((v for v in values if isinstance(v, dict) and not _leaves(key, v)), None)
+        if empty is not None:
+            raise fail(f"[grid] {key!r} = {empty!r} sets no key: give each table at least one key = value")
+    # the scenario keys each table sets: a table value sets each of its keys
+    given = {
+        "set": [column for key, value in tables["set"].items() for column, _ in _leaves(key, value)],
+        "grid": [column for key, values in tables["grid"].items() for v in values for column, _ in _leaves(key, v)],
+        "random": list(random_spec),
+    }
+    _refuse_overlaps(given, fail)
+    base_mapping = base.to_mapping()
+    for name, columns in given.items():
+        for column in dict.fromkeys(columns):
+            _refuse_unknown_key(base_mapping, f"[{name}] {column!r}", column, fail)
 
     fixed = dict(tables["set"])
     try:
@@ -135,8 +206,6 @@ def parse_spec(raw: Mapping[str, Any], path: Path) -> SweepSpec:
         raise fail(f"[set]: {exc}") from None
     grid: dict[str, list[Any]] = {}
     for key, values in tables["grid"].items():
-        if not isinstance(values, list) or not values:
-            raise fail(f"[grid] {key!r} must be a non-empty list of values, got {values!r}")
         for value in values:  # each value alone first, so the message points at it
             try:
                 base.with_({key: value})
@@ -154,6 +223,7 @@ def plan_runs(spec: SweepSpec) -> list[PlannedRun]:
     """Every (cell, draw) as a validated scenario; a refused combination is a SpecError naming the cell."""
     fail = _failer(spec.path)
     base_mapping = spec.base.to_mapping()
+    grid_columns = spec.grid_columns()
     drawn: dict[str, list[tuple[Any, dict[str, Any]]]] = {
         key: dist.draw(key_generator(spec.seed, key), spec.runs, _lookup(base_mapping, key))
         for key, dist in spec.random.items()
@@ -175,24 +245,12 @@ def plan_runs(spec: SweepSpec) -> list[PlannedRun]:
             resolved = {**base_mapping, **changed}
             items = {**base_items, **{key: f"{_canonical(key)}:{_canonical(value)}" for key, value in changed.items()}}
             run_id = _digest("{" + ",".join(items[key] for key in sorted(items)) + "}")
-            params: dict[str, Any] = {}
-            for key, value in cell.items():
-                for column in _columns(key, value):
-                    params[column] = _lookup(resolved, column)
+            params = {column: _lookup(resolved, column) for column in grid_columns}
             for key, values in drawn.items():
                 params[key] = _lookup(resolved, key)
                 params.update({f"{key}.{name}": extra for name, extra in values[draw][1].items()})
             planned.append(PlannedRun(run_id, cell_index, draw, params, scenario))
     return planned
-
-
-def grid_columns(spec: SweepSpec, plan: Sequence[PlannedRun]) -> list[str]:
-    """The parameter columns that come from the grid, in first-seen order (a table-valued grid entry gives
-    one column per sub-key it sets)."""
-    columns: dict[str, None] = {}
-    for run in plan:
-        columns.update(dict.fromkeys(c for c in run.params if any(c == k or c.startswith(k + ".") for k in spec.grid)))
-    return list(columns)
 
 
 def _failer(path: Path) -> Callable[[str], SpecError]:
@@ -211,11 +269,40 @@ def _load_base(ref: str, spec_path: Path, fail: Callable[[str], SpecError]) -> S
         raise fail(f"base = {ref!r}: {exc}") from None
 
 
-def _columns(key: str, value: Any) -> list[str]:
-    """A grid value given as a table ("controller" = [{projector = ...}]) becomes one column per sub-key."""
+def _leaves(key: str, value: Any) -> list[tuple[str, Any]]:
+    """(dotted key, value) of every key a value sets: a table ("controller" = {projector = ...}) one per
+    sub-key, anything else itself."""
     if isinstance(value, dict):
-        return [column for sub, v in value.items() for column in _columns(f"{key}.{sub}", v)]
-    return [key]
+        return [leaf for sub, v in value.items() for leaf in _leaves(f"{key}.{sub}", v)]
+    return [(key, value)]
+
+
+def _refuse_overlaps(given: Mapping[str, Sequence[str]], fail: Callable[[str], SpecError]) -> None:
+    """Each scenario key in one of [set], [grid], [random] (`given`: the dotted keys each sets, tables
+    expanded to their keys): a key given twice would be overridden silently (a grid's table setting
+    controller.gain next to a random controller.gain, say)."""
+    for a, b in (("set", "grid"), ("set", "random"), ("grid", "random")):
+        both = [key for key in given[a] if key in given[b]]
+        if both:
+            raise fail(f"{both[0]!r} is in both [{a}] and [{b}]: give each key in one table")
+
+
+def _refuse_unknown_key(mapping: Mapping[str, Any], where: str, dotted: str, fail: Callable[[str], SpecError]) -> None:
+    """A key that is not in the base's resolved config (`mapping`, which holds every key a scenario knows,
+    unset ones as None) is refused as unknown, with the closest known key: ``camera.strat`` is named as such,
+    not as a pose missing from the base. Below a value that is not a table, the scenario's check speaks."""
+    value: Any = mapping
+    walked: list[str] = []
+    for part in dotted.split("."):
+        if not isinstance(value, Mapping):
+            return
+        if part not in value:
+            close = difflib.get_close_matches(".".join([*walked, part]), [".".join([*walked, k]) for k in value], n=1)
+            hint = f"did you mean {close[0]!r}? " if close else ""
+            table = f"[{'.'.join(walked)}]" if walked else "the top level"
+            raise fail(f"{where}: unknown key ({hint}{table} has {', '.join(value)})")
+        walked.append(part)
+        value = value[part]
 
 
 def _lookup(mapping: Mapping[str, Any], dotted: str) -> Any:
