@@ -1,42 +1,23 @@
-"""The README's "Python API" section, run as written: its python blocks in order in one namespace, with the
-blocks that start with a file-name comment (``# my_parts.py``, ``# my-case.toml: ...``) written to files first.
-A block naming a file also sees the classes defined before it (they are prepended), as the README says."""
+"""The README's "Python API" section, run as written (tests/docs/readme_examples.py says how), and the
+behaviours it promises."""
 
 from __future__ import annotations
 
-import re
 import sys
 from pathlib import Path
 
 import pytest
+from readme_examples import python_api_blocks, run_blocks
 
 README = Path(__file__).resolve().parents[2] / "README.md"
-FENCE = re.compile(r"```(python|toml)\n(.*?)```", re.S)
-FILE_COMMENT = re.compile(r"^# ([\w.-]+\.(?:py|toml))\b")
-
-
-def _section(text: str, title: str) -> str:
-    start = text.index(f"## {title}\n")
-    end = text.find("\n## ", start + 1)
-    return text[start : end if end > 0 else len(text)]
 
 
 def test_the_python_api_section_runs(tmp_path, monkeypatch):
-    blocks = FENCE.findall(_section(README.read_text(encoding="utf-8"), "Python API"))
+    blocks = python_api_blocks(README.read_text(encoding="utf-8"))
     assert len(blocks) >= 4, "the README's Python API section lost its examples"
     monkeypatch.chdir(tmp_path)
     monkeypatch.syspath_prepend(str(tmp_path))
-    namespace: dict[str, object] = {"__name__": "readme"}
-    defined = ""  # the code run so far, for the module file that uses the classes "above"
-    for language, code in blocks:
-        named = FILE_COMMENT.match(code)
-        if named:
-            text = (defined + "\n" + code) if language == "python" else code
-            (tmp_path / named.group(1)).write_text(text, encoding="utf-8")
-            continue
-        assert language == "python", "a toml block without a file name comment"
-        exec(compile(code, "README.md", "exec"), namespace)
-        defined += code
+    run_blocks(blocks, tmp_path, {"__name__": "readme"})
     sys.modules.pop("my_parts", None)
 
 

@@ -1,6 +1,8 @@
-"""vsredund installed anywhere: a wheel built from this checkout, installed NON-editable into a fresh venv,
-runs from an unrelated working directory, with its scenarios and robot models as package data and the
-golden files named on the command line.
+"""vsredund installed anywhere: a wheel built from this checkout, installed NON-editable and with no extras
+into a fresh venv, runs from an unrelated working directory, with its scenarios, sweep specs and robot models
+as package data and the golden files named on the command line. That one install runs everything a user does
+on one machine: the README's Python examples (pandas included), the compiled engine (numba) and a bundled
+sweep with its report; only a Dask cluster needs an extra.
 
 Slow (20-150 s on 2 shared cores, nearly all of it pip writing ~2 GB of dependencies) and needs the registry or
 pip's cache for the dependencies; deselect with ``-m "not slow"``.
@@ -21,6 +23,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 GOLDEN = ROOT / "tests" / "golden"
+README_EXAMPLES = ROOT / "tests" / "docs" / "readme_examples.py"  # standard library only: runs in the venv
 
 
 def _run(argv: list[str | Path], cwd: Path, env: dict[str, str]) -> subprocess.CompletedProcess[str]:
@@ -90,5 +93,30 @@ def test_wheel_installed_in_a_fresh_venv_runs_from_anywhere(tmp_path):
         assert no_golden.returncode == 2 and "--golden" in no_golden.stderr, no_golden.stderr
         _ok([vsredund, "check", "--golden", GOLDEN, "paper-case2b"], work, env)
         _ok([python, "-m", "vsredund", "--version"], work, env)
+
+        # the README's Python API section, from an empty folder with the venv's python
+        examples = work / "readme"
+        examples.mkdir()
+        shutil.copy(README_EXAMPLES, examples / README_EXAMPLES.name)
+        ran = _ok([python, README_EXAMPLES.name, ROOT / "README.md"], examples, env)
+        assert "ran the " in ran, ran
+
+        # a bundled sweep by name on the default, compiled engine: numba is there, no fallback to numpy
+        assert "case2-start-ball" in listing
+        sweep = _run(
+            [vsredund, "sweep", "case2-start-ball", "--runs", "10", "--out", "sweep", "--workers", "1"], work, env
+        )
+        assert sweep.returncode == 0, sweep.stderr
+        assert "numba" not in sweep.stderr and "numpy reference" not in sweep.stderr, sweep.stderr
+        assert sweep.stderr.startswith("vsredund sweep: 30 rows, 30 distinct runs, 0 already done"), sweep.stderr
+        assert "\r" not in sweep.stderr  # piped: no progress bar
+        report = _ok([vsredund, "sweep-report", "sweep"], work, env)
+        assert report.startswith("sweep of paper-case2b: 30 runs, 3 cell(s) x 10 draw(s), seed 2010, engine compiled")
+        for label in ("gain_schedule=constant", "projector=switched, gain_schedule=beta"):
+            assert label in report, report
+
+        # the former extras install all the same: pip warns that the wheel no longer provides them
+        former = _run([*pip, "--dry-run", f"{wheel}[compiled,pandas,sweep]"], tmp_path, env)
+        assert former.returncode == 0 and "does not provide the extra 'sweep'" in former.stderr, former.stderr
     finally:
         shutil.rmtree(venv, ignore_errors=True)  # ~2 GB: not kept among pytest's last three tmp dirs
