@@ -2,7 +2,8 @@
 
 - 0 success: every run converged (a check: no regression);
 - 1 a run that did not converge or stopped safely (runaway, diverged, target lost, ...), or a regression;
-- 2 bad input: unknown scenario, invalid file, key or argument, an unusable ``--out`` (before any work);
+- 2 bad input: unknown scenario, invalid file, key or argument, an unusable output path (``--out``,
+  ``--plot``, ``--rerun``, ``--report``, ...: checked by :func:`check_output` before any work);
 - 130 / 143 interrupted by SIGINT (Ctrl-C) / SIGTERM: 128 + the signal number, as a shell reports it; the
   outputs of the iterations done are written.
 """
@@ -10,11 +11,50 @@
 from __future__ import annotations
 
 import signal
+import tempfile
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
+from pathlib import Path
+
+from vsredund.errors import VsredundError
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+
+class OutputError(VsredundError):
+    """An output option names a path that cannot be written: the message names the option, the path and why."""
+
+
+def check_output(option: str, path: Path, *, folder: bool) -> None:
+    """Refuse, before any work and without creating anything, an output path that cannot be written: raise
+    :class:`OutputError` ("--out /proc/x/y.png: cannot create the folder /proc/x: ..."), exit 2 from the CLI.
+
+    `folder`: the option names a folder that receives files (``run --out DIR``), else one file
+    (``figure --out FILE.png``). What is missing is created later by the command, so the nearest existing
+    ancestor must be a folder one can write in. The write is tried for real (a temporary file, removed at
+    once): permission bits say nothing for root, an immutable (``chattr +i``) folder or a read-only mount."""
+    if path.exists():
+        if folder and not path.is_dir():
+            raise OutputError(f"{option} {path}: exists and is not a folder")
+        if not folder and path.is_dir():
+            raise OutputError(f"{option} {path}: is a folder, a file name is expected")
+    existing = path if folder and path.is_dir() else path.parent
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent
+    if not existing.is_dir():
+        raise OutputError(f"{option} {path}: cannot create it, {existing} is not a folder")
+    try:
+        with tempfile.TemporaryFile(dir=existing):
+            pass
+    except OSError as exc:
+        raise OutputError(f"{option} {path}: cannot write in the folder {existing} ({exc.strerror})") from None
+    if not folder and path.is_file():
+        try:  # an existing file must be replaceable: appending nothing leaves its bytes and times alone
+            with path.open("ab"):
+                pass
+        except OSError as exc:
+            raise OutputError(f"{option} {path}: cannot overwrite it ({exc.strerror})") from None
 
 
 def exit_interrupted(signum: int) -> int:

@@ -116,11 +116,11 @@ def test_a_bad_out_exits_2_before_any_work(tmp_path, capsys):
     a_file.write_text("keep me", encoding="utf-8")
     assert main(["run", "paper-case2b", "--out", str(a_file)]) == 2
     captured = capsys.readouterr()
-    assert f"--out {a_file}: {a_file} exists and is not a folder" in captured.err
+    assert f"--out {a_file}: exists and is not a folder" in captured.err
     assert captured.out == ""  # no run summary: nothing ran
     assert a_file.read_text(encoding="utf-8") == "keep me"
     assert main(["run", "paper-case2b", "--out", str(a_file / "sub")]) == 2
-    assert "cannot create the folder" in capsys.readouterr().err
+    assert f"cannot create it, {a_file} is not a folder" in capsys.readouterr().err
 
 
 def test_the_progress_line_shows_on_a_terminal_only():

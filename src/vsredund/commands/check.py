@@ -20,7 +20,7 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from vsredund.cli_util import EXIT_FAILED, EXIT_OK
+from vsredund.cli_util import EXIT_FAILED, EXIT_OK, check_output
 
 if TYPE_CHECKING:
     from vsredund.check import ScenarioReport, Target
@@ -74,6 +74,10 @@ def _print_details(s: ScenarioReport, target: Target, args: argparse.Namespace) 
 def _cmd_check(args: argparse.Namespace) -> int:
     from vsredund import check as chk
 
+    if args.report is not None:
+        check_output("--report", args.report, folder=True)
+    if args.update:  # the golden files are rewritten there
+        check_output("--golden", args.golden or chk.golden_dir(), folder=True)
     targets = chk.select_targets(args.scenarios, quick=args.quick, golden=args.golden)
     if not targets:
         print("vsredund check: no scenario selected", file=sys.stderr)

@@ -16,7 +16,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from vsredund.cli_util import EXIT_FAILED, EXIT_OK
+from vsredund.cli_util import EXIT_FAILED, EXIT_OK, check_output
 
 ORDER = 20
 
@@ -58,6 +58,8 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     from vsredund.config import load_scenario, resolve_scenario
     from vsredund.metrics import compute_metrics
 
+    if args.plot is not None:
+        check_output("--plot", args.plot, folder=False)
     scenarios = [load_scenario(resolve_scenario(s)) for s in args.scenarios]  # all validated before any run
     runs, results = [], []
     for scenario in scenarios:

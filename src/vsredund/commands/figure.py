@@ -10,7 +10,7 @@ import sys
 import time
 from pathlib import Path
 
-from vsredund.cli_util import EXIT_FAILED, EXIT_OK, EXIT_USAGE
+from vsredund.cli_util import EXIT_FAILED, EXIT_OK, EXIT_USAGE, check_output
 
 ORDER = 20
 
@@ -23,6 +23,7 @@ def _cmd_figure(args: argparse.Namespace) -> int:
     if out.suffix.lower() not in (".png", ".pdf", ".svg"):
         print(f"vsredund: error: --out {out}: expected a .png, .pdf or .svg file", file=sys.stderr)
         return EXIT_USAGE
+    check_output("--out", out, folder=False)
     # Validate every scenario before running any, so a typo in the last name costs nothing.
     scenarios = [load_scenario(resolve_scenario(name)) for name in args.scenarios]
     from vsredund.record.snapshots import WristSnapshots

@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from vsredund.cli_util import EXIT_OK, EXIT_USAGE
+from vsredund.cli_util import EXIT_OK, EXIT_USAGE, check_output
 
 __all__ = ["ORDER", "register"]
 
@@ -17,6 +17,7 @@ def _cmd_render(args: argparse.Namespace) -> int:
     from vsredund.build import arm_start
     from vsredund.config import load_scenario, resolve_scenario
 
+    check_output("--out", args.out, folder=True)
     scenario = load_scenario(resolve_scenario(args.scenario))
     if not scenario.plant.is_arm:
         name = scenario.run_name

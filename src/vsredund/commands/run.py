@@ -10,7 +10,7 @@ import time
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from vsredund.cli_util import EXIT_FAILED, EXIT_OK, EXIT_USAGE, exit_interrupted, stop_on_signals
+from vsredund.cli_util import EXIT_FAILED, EXIT_OK, EXIT_USAGE, check_output, exit_interrupted, stop_on_signals
 
 if TYPE_CHECKING:
     from vsredund.servo import ServoLoop, ServoObserver
@@ -42,14 +42,12 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if args.plot and args.out is None:
         print("vsredund: error: --plot needs --out DIR", file=sys.stderr)
         return EXIT_USAGE
+    # before any work: a bad output path must not cost a whole run
+    if args.out is not None:
+        check_output("--out", args.out, folder=True)
+    if args.rerun is not None:
+        check_output("--rerun", args.rerun, folder=False)
     scenario = load(args.scenario)
-    if args.out is not None:  # before any work: a bad --out must not cost a whole run
-        from vsredund.record.files import check_out_dir
-
-        problem = check_out_dir(args.out)
-        if problem is not None:
-            print(f"vsredund: error: --out {args.out}: {problem}", file=sys.stderr)
-            return EXIT_USAGE
     from vsredund.record.progress import ProgressLine
 
     observers: list[ServoObserver] = list(ProgressLine.if_terminal(scenario.max_iterations))

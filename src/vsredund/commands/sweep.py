@@ -11,7 +11,7 @@ import os
 import sys
 from pathlib import Path
 
-from vsredund.cli_util import EXIT_OK
+from vsredund.cli_util import EXIT_OK, check_output
 
 ORDER = 40
 
@@ -27,6 +27,7 @@ def _need_sweep_extra() -> None:
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
+    check_output("--out", args.out, folder=True)
     _need_sweep_extra()
     from vsredund.sweep.backends import Backend, DaskBackend, LocalBackend
     from vsredund.sweep.engine import select_engine
@@ -48,6 +49,8 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def _cmd_report(args: argparse.Namespace) -> int:
+    if args.plot is not None:
+        check_output("--plot", args.plot, folder=False)
     _need_sweep_extra()
     from vsredund.sweep.report import plot_report, summarise
     from vsredund.sweep.results import read_results

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 from pathlib import Path
 from typing import Any, TextIO
 
@@ -71,24 +70,6 @@ def write_run(out_dir: Path | str, traj: Trajectory, metrics: dict[str, Any]) ->
     csv_path = out_dir / "trajectory.csv"
     _atomic_write(csv_path, trajectory_csv(traj))
     return [csv_path, write_metrics(out_dir, metrics)]
-
-
-def check_out_dir(out_dir: Path) -> str | None:
-    """Why `out_dir` cannot receive a run's files (None: it can), checked before any work and without creating
-    anything (a run refused later writes nothing): it must be a folder, or be creatable in a writable one."""
-    if out_dir.exists() and not out_dir.is_dir():
-        return f"{out_dir} exists and is not a folder"
-    existing = out_dir
-    while not existing.exists():
-        existing = existing.parent
-    if not existing.is_dir():
-        return f"cannot create the folder {out_dir}: {existing} is not a folder"
-    try:  # a real write: permission bits alone say nothing for root or on a read-only mount
-        with tempfile.TemporaryFile(dir=existing):
-            pass
-    except OSError as exc:
-        return f"cannot write in the folder {existing} ({exc.strerror})"
-    return None
 
 
 def _json_default(value: object) -> object:
