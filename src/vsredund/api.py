@@ -69,15 +69,17 @@ class Result:
 
     def write(self, out_dir: Path | str) -> list[Path]:
         """metrics.json (with the provenance) and trajectory.csv in `out_dir` (created); a streamed run's
-        trajectory.csv is already on disk and is copied only if `out_dir` is another folder."""
-        from vsredund.record.files import write_metrics, write_run
+        trajectory.csv is already on disk and is copied only if `out_dir` is another folder. An earlier run's
+        files there are replaced or removed (figure.png): the folder holds this run only."""
+        from vsredund.record.files import METRICS_FILE, TRAJECTORY_FILE, clear_run_files, write_metrics, write_run
 
         out_dir = Path(out_dir)
         metrics = {**self.metrics, "provenance": self.provenance} if self.provenance else self.metrics
         if self.streamed_to is None:
             return write_run(out_dir, self.trajectory, metrics)
         out_dir.mkdir(parents=True, exist_ok=True)
-        csv_path = out_dir / self.streamed_to.name
+        clear_run_files(out_dir, keep=(TRAJECTORY_FILE, METRICS_FILE))
+        csv_path = out_dir / TRAJECTORY_FILE
         if csv_path.resolve() != self.streamed_to.resolve():
             shutil.copyfile(self.streamed_to, csv_path)
         return [csv_path, write_metrics(out_dir, metrics)]
@@ -102,13 +104,18 @@ def run(
     """Run one scenario to its end; extra secondary tasks are summed with the scenario's (P·Σg), a feature
     task or a controller replaces the built-in one. ``engine="compiled"`` runs a free-camera scenario through
     the numba kernel (held to the numpy reference to 1e-12); what it does not cover runs on numpy, with a
-    one-line notice on stderr. With `out`, the rows are streamed to out/trajectory.csv as they are produced
+    one-line notice on stderr. With `out`, an earlier run's files there (trajectory.csv, metrics.json,
+    figure.png) are removed first, then the rows are streamed to out/trajectory.csv as they are produced
     (memory flat in the number of iterations; ``result.trajectory.data`` then holds only the last row) and
     :meth:`Result.write` adds metrics.json. `on_loop` gets the built loop before the run (e.g. to call
     :meth:`ServoLoop.request_stop` from a signal handler)."""
     sc = scenario if isinstance(scenario, Scenario) else load(scenario)
     if engine not in ENGINES:
         raise ValueError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
+    if out is not None and Path(out).is_dir():
+        from vsredund.record.files import clear_run_files
+
+        clear_run_files(Path(out))  # an earlier run's files go now: an interrupted run leaves no mix of two
     if engine == "compiled":
         from vsredund.kernel import free_camera_run, run_free_camera_compiled, unsupported
 
@@ -121,10 +128,10 @@ def run(
     loop = build_loop(sc)
     sink = None
     if out is not None:
-        from vsredund.record.files import TrajectoryCsvStream
+        from vsredund.record.files import TRAJECTORY_FILE, TrajectoryCsvStream
 
         Path(out).mkdir(parents=True, exist_ok=True)
-        sink = loop.row_sink = TrajectoryCsvStream(Path(out) / "trajectory.csv")
+        sink = loop.row_sink = TrajectoryCsvStream(Path(out) / TRAJECTORY_FILE)
     if secondary_tasks:
         loop.controller.tasks = [*loop.controller.tasks, *secondary_tasks]
     if feature_task is not None:

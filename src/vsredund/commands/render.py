@@ -50,6 +50,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         description="Render the wrist camera image and an outside view of an arm scenario at its start configuration.",
     )
     p.add_argument("scenario", help="an arm scenario name or a path to a .toml file")
-    p.add_argument("--out", type=Path, required=True, help="folder for the PNG files")
+    p.add_argument(
+        "--out",
+        type=Path,
+        required=True,
+        metavar="DIR",
+        help="folder for <robot>_wrist.png and <robot>_outside.png (created; both replaced on every render, "
+        "other files left alone)",
+    )
     p.add_argument("--pretty", action="store_true", help="shadows and multisampling (slow on a software rasteriser)")
     p.set_defaults(func=_cmd_render)

@@ -72,13 +72,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if args.out is not None:
         written = result.write(args.out)
         if args.plot:
-            from vsredund.record.files import read_trajectory_csv
+            from vsredund.record.files import FIGURE_FILE, read_trajectory_csv
             from vsredund.record.plots import plot_run
 
             # the run was streamed: the figure reads its rows back from the file
             columns, data = read_trajectory_csv(written[0])
             whole = dataclasses.replace(traj, columns=columns, data=data, streamed_rows=None, summary=None)
-            written.append(plot_run([(scenario.run_name, whole)], args.out / "figure.png"))
+            written.append(plot_run([(scenario.run_name, whole)], args.out / FIGURE_FILE))
         for path in written:
             print(f"  wrote {path}")
     if args.rerun is not None:
@@ -128,7 +128,15 @@ def register(sub: argparse._SubParsersAction) -> None:
         ),
     )
     p.add_argument("scenario", help="a bundled scenario name or a path to a .toml file")
-    p.add_argument("--out", type=Path, default=None, help="write metrics.json and trajectory.csv (rows streamed) here")
+    p.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="write metrics.json and trajectory.csv (rows streamed) here; an earlier run's trajectory.csv, "
+        "metrics.json and figure.png in DIR are removed first (DIR holds this run only, other files are left "
+        "alone); `vsredund compare` and `figure` reopen DIR without re-running",
+    )
     p.add_argument("--plot", action="store_true", help="also write figure.png (paper Fig. 2/3 layout) in --out")
     p.add_argument(
         "--engine",

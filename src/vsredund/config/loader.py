@@ -84,17 +84,19 @@ def scenario_paths(directory: Path | None = None) -> dict[str, Path]:
 
 
 def resolve_scenario(name_or_path: str) -> Path:
-    """A bundled scenario's name or a path to a .toml file (anywhere)."""
+    """A scenario file by its path, else a bundled scenario by its name. A scenario path is a file: a folder
+    (e.g. a run's output folder called like the scenario it ran, ``--out paper-case2b``) never shadows a
+    bundled name, and names a scenario nowhere."""
     candidate = Path(name_or_path)
-    if candidate.suffix == ".toml" or candidate.exists():
-        if not candidate.is_file():
-            raise ScenarioError(f"{candidate}: no such scenario file")
+    if candidate.is_file():
         return candidate
     known = scenario_paths()
-    if name_or_path not in known:
-        close = difflib.get_close_matches(name_or_path, list(known), n=3)
-        hint = f" (did you mean {' or '.join(repr(c) for c in close)}?)" if close else ""
-        raise ScenarioError(
-            f"unknown scenario {name_or_path!r}{hint}; `vsredund list` shows the {len(known)} bundled ones"
-        )
-    return known[name_or_path]
+    if name_or_path in known:
+        return known[name_or_path]
+    if candidate.is_dir():
+        raise ScenarioError(f"{candidate}: is a folder, not a scenario file (a .toml file or a bundled name)")
+    if candidate.suffix == ".toml" or len(candidate.parts) > 1:
+        raise ScenarioError(f"{candidate}: no such scenario file")
+    close = difflib.get_close_matches(name_or_path, list(known), n=3)
+    hint = f" (did you mean {' or '.join(repr(c) for c in close)}?)" if close else ""
+    raise ScenarioError(f"unknown scenario {name_or_path!r}{hint}; `vsredund list` shows the {len(known)} bundled ones")

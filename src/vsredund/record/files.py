@@ -12,7 +12,19 @@ import numpy as np
 
 from vsredund.trajectory import Trajectory
 
-__all__ = ["read_trajectory_csv", "trajectory_csv", "write_run"]
+__all__ = [
+    "FIGURE_FILE",
+    "METRICS_FILE",
+    "RUN_FILES",
+    "TRAJECTORY_FILE",
+    "clear_run_files",
+    "read_trajectory_csv",
+    "trajectory_csv",
+    "write_run",
+]
+
+TRAJECTORY_FILE, METRICS_FILE, FIGURE_FILE = "trajectory.csv", "metrics.json", "figure.png"
+RUN_FILES = (TRAJECTORY_FILE, METRICS_FILE, FIGURE_FILE)  # every file a run writes in its folder
 
 
 def _atomic_write(path: Path, text: str) -> None:
@@ -57,17 +69,29 @@ class TrajectoryCsvStream:
             os.replace(self._tmp, self.path)
 
 
+def clear_run_files(out_dir: Path, keep: tuple[str, ...] = ()) -> None:
+    """Remove an earlier run's files from `out_dir` (:data:`RUN_FILES` and their temporary files), except
+    `keep`: a run folder holds one run's files only, never a new metrics.json beside an old figure.png. Other
+    files in the folder are not vsredund's and are left alone."""
+    for name in RUN_FILES:
+        if name not in keep:
+            (out_dir / name).unlink(missing_ok=True)
+        (out_dir / f"{name}.tmp").unlink(missing_ok=True)
+
+
 def write_metrics(out_dir: Path, metrics: dict[str, Any]) -> Path:
-    json_path = out_dir / "metrics.json"
+    json_path = out_dir / METRICS_FILE
     _atomic_write(json_path, json.dumps(metrics, indent=2, sort_keys=True, default=_json_default) + "\n")
     return json_path
 
 
 def write_run(out_dir: Path | str, traj: Trajectory, metrics: dict[str, Any]) -> list[Path]:
-    """trajectory.csv and metrics.json in `out_dir` (created); the paths written."""
+    """trajectory.csv and metrics.json in `out_dir` (created), an earlier run's figure.png removed; the paths
+    written."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    csv_path = out_dir / "trajectory.csv"
+    clear_run_files(out_dir, keep=(TRAJECTORY_FILE, METRICS_FILE))
+    csv_path = out_dir / TRAJECTORY_FILE
     _atomic_write(csv_path, trajectory_csv(traj))
     return [csv_path, write_metrics(out_dir, metrics)]
 
