@@ -7,11 +7,13 @@ is pure numpy; simulators, renderers and loggers live at the edges and are impor
     import vsredund
     result = vsredund.run("paper-case2b")
     print(result.status, result.metrics["iterations"])
+    result.write("out")                      # metrics.json + trajectory.csv
+    again = vsredund.load_result("out")      # the same Result, without running again
 """
 
-from vsredund.api import Result, Status, load, run
+from vsredund.api import Result, Status, load, load_result, run
 from vsredund.config import Scenario
 
 __version__ = "0.1.0"
 
-__all__ = ["Result", "Scenario", "Status", "__version__", "load", "run"]
+__all__ = ["Result", "Scenario", "Status", "__version__", "load", "load_result", "run"]

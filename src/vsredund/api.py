@@ -34,7 +34,7 @@ from vsredund.servo import Controller, ServoLoop, ServoObserver
 from vsredund.trajectory import Trajectory
 from vsredund.vision.tasks import FeatureTask
 
-__all__ = ["ENGINES", "Result", "Status", "load", "run"]
+__all__ = ["ENGINES", "Result", "Status", "load", "load_result", "run"]
 
 ENGINES = ("numpy", "compiled")
 
@@ -71,10 +71,21 @@ class Result:
         """metrics.json (with the provenance) and trajectory.csv in `out_dir` (created); a streamed run's
         trajectory.csv is already on disk and is copied only if `out_dir` is another folder. An earlier run's
         files there are replaced or removed (figure.png): the folder holds this run only."""
-        from vsredund.record.files import METRICS_FILE, TRAJECTORY_FILE, clear_run_files, write_metrics, write_run
+        from vsredund.record.files import (
+            METRICS_FILE,
+            PROVENANCE_KEY,
+            TRAJECTORY_FILE,
+            TRAJECTORY_INFO_KEY,
+            clear_run_files,
+            trajectory_info,
+            write_metrics,
+            write_run,
+        )
 
         out_dir = Path(out_dir)
-        metrics = {**self.metrics, "provenance": self.provenance} if self.provenance else self.metrics
+        metrics = {**self.metrics, TRAJECTORY_INFO_KEY: trajectory_info(self.trajectory)}
+        if self.provenance:
+            metrics[PROVENANCE_KEY] = self.provenance
         if self.streamed_to is None:
             return write_run(out_dir, self.trajectory, metrics)
         out_dir.mkdir(parents=True, exist_ok=True)
@@ -88,6 +99,30 @@ class Result:
 def load(scenario: str | Path) -> Scenario:
     """A bundled scenario by name, or a scenario file by path, validated."""
     return load_scenario(resolve_scenario(str(scenario)))
+
+
+def load_result(out_dir: Path | str) -> Result:
+    """The :class:`Result` of a run saved in `out_dir` (``vsredund run NAME --out DIR``, or
+    :meth:`Result.write`), without running it again: the metrics, status, stop reason and events of
+    metrics.json, every row of trajectory.csv (exact: the file holds full float64 precision), and the scenario
+    rebuilt from the resolved config metrics.json records (``scenario.path`` is None: the file it came from
+    may have changed since; ``provenance["source"]`` says where it was). A folder that is not a run's, or one
+    written by a vsredund without metrics.json's ``trajectory_info``, raises a VsredundError saying so."""
+    from vsredund.config import ConfigError
+    from vsredund.errors import ScenarioError
+    from vsredund.record.files import METRICS_FILE, RunFolderError, read_run
+
+    out_dir = Path(out_dir)
+    if not out_dir.is_dir():
+        raise RunFolderError(f"{out_dir}: no such folder (a run folder holds metrics.json and trajectory.csv)")
+    metrics, prov, trajectory = read_run(out_dir)
+    try:
+        scenario = Scenario.from_mapping(prov["config"])
+    except KeyError:
+        raise RunFolderError(f"{out_dir / METRICS_FILE}: no provenance config to rebuild the scenario from") from None
+    except ConfigError as exc:
+        raise ScenarioError(f"{out_dir / METRICS_FILE}: the recorded config: {exc}") from None
+    return Result(scenario, trajectory, metrics, prov, None)
 
 
 def run(

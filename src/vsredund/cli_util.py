@@ -11,12 +11,18 @@
 from __future__ import annotations
 
 import signal
+import sys
 import tempfile
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from vsredund.errors import VsredundError
+
+if TYPE_CHECKING:
+    from vsredund.api import Result
+    from vsredund.config import Scenario
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
@@ -55,6 +61,26 @@ def check_output(option: str, path: Path, *, folder: bool) -> None:
                 pass
         except OSError as exc:
             raise OutputError(f"{option} {path}: cannot overwrite it ({exc.strerror})") from None
+
+
+def scenario_or_saved_run(ref: str) -> Scenario | Result:
+    """A NAME|PATH|DIR argument of `compare` and `figure`: a bundled scenario by its name (a folder of that
+    name never shadows it: write ``./NAME`` for the folder), a saved run folder (metrics.json and
+    trajectory.csv, reopened by :func:`vsredund.load_result` without running), else a scenario file."""
+    from vsredund.api import load, load_result
+    from vsredund.config import scenario_paths
+    from vsredund.record.files import METRICS_FILE
+
+    path = Path(ref)
+    if ref in scenario_paths():
+        if (path / METRICS_FILE).is_file():
+            print(
+                f"vsredund: note: {ref} is the bundled scenario, not the run folder of that name "
+                f"(write ./{ref} to reopen the folder)",
+                file=sys.stderr,
+            )
+        return load(ref)
+    return load_result(path) if path.is_dir() else load(ref)
 
 
 def exit_interrupted(signum: int) -> int:

@@ -1,4 +1,6 @@
-"""`vsredund compare A B ... [--plot FILE.png]`: run scenarios and print their metrics side by side.
+"""`vsredund compare A B ... [--plot FILE.png]`: print the metrics of runs side by side. Each argument is a
+bundled scenario name or a .toml path (run now) or a saved run folder (``vsredund run NAME --out DIR``,
+reopened as it was written: nothing is run again).
 
 One column per scenario; rows: converged, iterations, final ‖e‖, min joint margin (rad), band iterations
 (any joint inside its [joint_limits] activation band), min obstacle distance (m, [[obstacles]]), min
@@ -16,7 +18,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from vsredund.cli_util import EXIT_FAILED, EXIT_OK, check_output
+from vsredund.cli_util import EXIT_FAILED, EXIT_OK, check_output, scenario_or_saved_run
 
 ORDER = 20
 
@@ -54,18 +56,22 @@ def comparison_table(results: list[tuple[str, dict[str, Any]]]) -> str:
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
+    from vsredund.api import Result
     from vsredund.build import build_loop
-    from vsredund.config import load_scenario, resolve_scenario
     from vsredund.metrics import compute_metrics
 
     if args.plot is not None:
         check_output("--plot", args.plot, folder=False)
-    scenarios = [load_scenario(resolve_scenario(s)) for s in args.scenarios]  # all validated before any run
+    sources = [scenario_or_saved_run(s) for s in args.scenarios]  # all validated (and read) before any run
     runs, results = [], []
-    for scenario in scenarios:
-        traj = build_loop(scenario).run()
-        runs.append((scenario.run_name, traj))
-        results.append((scenario.run_name, compute_metrics(traj)))
+    for source in sources:
+        if isinstance(source, Result):
+            name, traj, metrics = source.scenario.run_name, source.trajectory, source.metrics
+        else:
+            name, traj = source.run_name, build_loop(source).run()
+            metrics = compute_metrics(traj)
+        runs.append((name, traj))
+        results.append((name, metrics))
     print(comparison_table(results))
     if args.plot is not None:
         from vsredund.record.joint_plots import plot_joint_limits
@@ -77,14 +83,21 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "compare",
-        help="run scenarios and print their metrics side by side",
+        help="run scenarios (or reopen saved runs) and print their metrics side by side",
         description=(
-            "Run scenarios and print a side-by-side table of their metrics (converged, iterations, final ||e||, "
-            "min joint margin, band iterations, secondary activity, stop reason). Exit 0 if every run converged, "
-            "1 otherwise, 2 on bad input."
+            "Print a side-by-side table of the metrics of runs (converged, iterations, final ||e||, min joint "
+            "margin, band iterations, secondary activity, stop reason): scenarios are run, saved run folders "
+            "(vsredund run NAME --out DIR) are read back without running. Exit 0 if every run converged, 1 "
+            "otherwise, 2 on bad input."
         ),
     )
-    p.add_argument("scenarios", nargs="+", metavar="NAME|PATH", help="bundled scenario names or .toml paths")
+    p.add_argument(
+        "scenarios",
+        nargs="+",
+        metavar="NAME|PATH|DIR",
+        help="bundled scenario names, .toml paths or saved run folders (a bundled name wins over a folder of "
+        "that name: write ./NAME for the folder)",
+    )
     p.add_argument(
         "--plot",
         type=Path,

@@ -4,6 +4,7 @@ refuses unknown tables and tables that do not apply to the plant, and adds the f
 from __future__ import annotations
 
 import difflib
+import os
 import tomllib
 from pathlib import Path
 from typing import Any
@@ -95,7 +96,7 @@ def resolve_scenario(name_or_path: str) -> Path:
         return known[name_or_path]
     if candidate.is_dir():
         raise ScenarioError(f"{candidate}: is a folder, not a scenario file (a .toml file or a bundled name)")
-    if candidate.suffix == ".toml" or len(candidate.parts) > 1:
+    if candidate.suffix == ".toml" or any(sep and sep in name_or_path for sep in (os.sep, os.altsep)):
         raise ScenarioError(f"{candidate}: no such scenario file")
     close = difflib.get_close_matches(name_or_path, list(known), n=3)
     hint = f" (did you mean {' or '.join(repr(c) for c in close)}?)" if close else ""

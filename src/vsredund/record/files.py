@@ -1,5 +1,11 @@
-"""trajectory.csv and metrics.json. Written atomically (temporary file, then rename) so that an
-interrupted run never leaves a half-written file that looks complete."""
+"""trajectory.csv and metrics.json, written and read back. Written atomically (temporary file, then rename)
+so that an interrupted run never leaves a half-written file that looks complete.
+
+trajectory.csv holds every float at full float64 precision (``repr``, which round-trips exactly), so a run
+folder read back (:func:`read_run`) gives the very numbers the run produced. Beside the metrics, metrics.json
+holds two keys that are not metrics: ``provenance`` (:mod:`vsredund.provenance`) and ``trajectory_info``, what
+a :class:`~vsredund.trajectory.Trajectory` holds beyond its rows (:func:`trajectory_info`).
+"""
 
 from __future__ import annotations
 
@@ -10,21 +16,29 @@ from typing import Any, TextIO
 
 import numpy as np
 
+from vsredund.errors import VsredundError
+from vsredund.plant import JointInfo
 from vsredund.trajectory import Trajectory
 
 __all__ = [
     "FIGURE_FILE",
     "METRICS_FILE",
+    "PROVENANCE_KEY",
     "RUN_FILES",
     "TRAJECTORY_FILE",
+    "TRAJECTORY_INFO_KEY",
+    "RunFolderError",
     "clear_run_files",
+    "read_run",
     "read_trajectory_csv",
     "trajectory_csv",
+    "trajectory_info",
     "write_run",
 ]
 
 TRAJECTORY_FILE, METRICS_FILE, FIGURE_FILE = "trajectory.csv", "metrics.json", "figure.png"
 RUN_FILES = (TRAJECTORY_FILE, METRICS_FILE, FIGURE_FILE)  # every file a run writes in its folder
+PROVENANCE_KEY, TRAJECTORY_INFO_KEY = "provenance", "trajectory_info"  # metrics.json keys that are not metrics
 
 
 def _atomic_write(path: Path, text: str) -> None:
@@ -96,6 +110,85 @@ def write_run(out_dir: Path | str, traj: Trajectory, metrics: dict[str, Any]) ->
     return [csv_path, write_metrics(out_dir, metrics)]
 
 
+def trajectory_info(traj: Trajectory) -> dict[str, Any]:
+    """What reopening `traj` needs beyond trajectory.csv and the metrics (metrics.json's ``trajectory_info``):
+    control period, desired features, joints and their limits, and which metrics the plant and the build
+    added (their values are the metrics')."""
+    joints = traj.joints
+    return {
+        "dt_s": traj.dt_s,
+        "s_star": traj.s_star,
+        "has_secondary": traj.has_secondary,
+        "interrupted": traj.interrupted,
+        "band_rho": traj.band_rho,
+        "joints": None
+        if joints is None
+        else {
+            "names": list(joints.names),
+            "q_min_rad": joints.q_min_rad,
+            "q_max_rad": joints.q_max_rad,
+            "qdot_max_rad_s": joints.qdot_max_rad_s,
+        },
+        "extra_metrics": sorted(traj.extra_metrics),
+    }
+
+
+class RunFolderError(VsredundError):
+    """A folder given as a saved run is not one (or not one this version can read): the message says why."""
+
+
+def read_run(out_dir: Path) -> tuple[dict[str, Any], dict[str, Any], Trajectory]:
+    """(metrics, provenance, trajectory) of a run folder written by ``vsredund run NAME --out DIR`` or
+    :meth:`vsredund.Result.write`: the metrics and the trajectory's outcome (converged, stop reason, events)
+    from metrics.json, its rows from trajectory.csv."""
+    json_path, csv_path = out_dir / METRICS_FILE, out_dir / TRAJECTORY_FILE
+    for path in (json_path, csv_path):
+        if not path.is_file():
+            raise RunFolderError(
+                f"{out_dir}: not a run folder, it has no {path.name} (`vsredund run NAME --out {out_dir}` writes one)"
+            )
+    try:
+        metrics = json.loads(json_path.read_text(encoding="utf-8"))
+    except (OSError, ValueError) as exc:
+        raise RunFolderError(f"{json_path}: cannot read it as JSON ({exc})") from None
+    if not isinstance(metrics, dict) or TRAJECTORY_INFO_KEY not in metrics:
+        raise RunFolderError(
+            f"{json_path}: no {TRAJECTORY_INFO_KEY!r} key (written by an earlier vsredund): run it again with "
+            f"`vsredund run NAME --out {out_dir}`"
+        )
+    info, prov = metrics.pop(TRAJECTORY_INFO_KEY), metrics.pop(PROVENANCE_KEY, {})
+    try:
+        columns, data = read_trajectory_csv(csv_path)
+    except ValueError as exc:
+        raise RunFolderError(f"{csv_path}: not a trajectory table ({exc})") from None
+    try:
+        joints = info["joints"]
+        traj = Trajectory(
+            columns=columns,
+            data=data,
+            dt_s=info["dt_s"],
+            s_star=np.array(info["s_star"], dtype=np.float64),
+            has_secondary=info["has_secondary"],
+            converged=metrics["converged"],
+            stop_reason=metrics["stop_reason"],
+            events=list(metrics["events"]),
+            joints=None
+            if joints is None
+            else JointInfo(
+                tuple(joints["names"]),
+                np.array(joints["q_min_rad"], dtype=np.float64),
+                np.array(joints["q_max_rad"], dtype=np.float64),
+                np.array(joints["qdot_max_rad_s"], dtype=np.float64),
+            ),
+            band_rho=info["band_rho"],
+            extra_metrics={key: metrics[key] for key in info["extra_metrics"]},
+            interrupted=info["interrupted"],
+        )
+    except (KeyError, TypeError, ValueError) as exc:  # a hand-edited or truncated file
+        raise RunFolderError(f"{json_path}: not as vsredund writes it ({type(exc).__name__}: {exc})") from None
+    return metrics, prov, traj
+
+
 def _json_default(value: object) -> object:
     if isinstance(value, np.generic):
         return value.item()
@@ -105,7 +198,7 @@ def _json_default(value: object) -> object:
 
 
 def read_trajectory_csv(path: Path) -> tuple[list[str], np.ndarray]:
-    """The columns and data of a trajectory.csv (for tests and comparisons)."""
+    """The columns and data of a trajectory.csv, every number as the run produced it (written with repr)."""
     with path.open(encoding="utf-8") as f:
         header = f.readline().strip().split(",")
         has_rows = bool(f.readline().strip())
