@@ -15,7 +15,7 @@ BASE = "paper-case2b"  # free camera, 412 iterations, about 50 ms per run
 
 def copy_scenario(tmp_path: Path, *replacements: tuple[str, str], stem: str = BASE) -> Path:
     """The bundled BASE scenario with textual replacements, written to tmp_path/<stem>.toml (by default the
-    same stem as BASE: golden files are keyed by file stem, so the copy is checked against BASE's)."""
+    same stem and name as BASE: golden files are keyed by scenario name, so the copy is checked against BASE's)."""
     text = scenario_paths()[BASE].read_text(encoding="utf-8")
     for old, new in replacements:
         assert old in text, old

@@ -198,7 +198,7 @@ def test_two_files_with_one_stem_are_refused(tmp_path):
     with pytest.raises(chk.GoldenError) as exc:
         chk.select_targets([BASE, str(copy_scenario(tmp_path))])
     assert str(exc.value).startswith(f"two scenario files are called {BASE!r} (")
-    assert str(exc.value).endswith("); golden files are keyed by file stem, so check them separately")
+    assert str(exc.value).endswith("); golden files are keyed by scenario name, so check them separately")
 
 
 def test_a_golden_file_of_another_scenario_is_refused(tmp_path):

@@ -162,3 +162,44 @@ def test_a_folder_that_is_not_a_run_is_refused_in_one_line(tmp_path, capsys):
     assert not (tmp_path / "f.png").exists()
     with pytest.raises(vsredund.errors.VsredundError, match="no such folder"):
         vsredund.load_result(tmp_path / "missing")
+
+
+NAMELESS = """plant = "free-camera"
+max_iterations = 50
+[camera]
+start = [-0.1, 0.1, 1.0, 0, 0, 0]
+goal  = [0.0, 0.0, 0.5, 0, 0, 0]
+"""
+
+
+@pytest.mark.parametrize(("name_line", "expected"), [("", "other"), ('name = "zz"\n', "zz")])
+def test_one_name_everywhere_the_key_else_the_file_stem(tmp_path, monkeypatch, capsys, name_line, expected):
+    path = tmp_path / "other.toml"
+    path.write_text(name_line + NAMELESS)
+    out = tmp_path / "out"
+    assert main(["run", str(path), "--out", str(out)]) == 1  # 50 iterations: not converged
+    assert capsys.readouterr().out.startswith(f"{expected}: not converged after 50 iterations")
+    assert json.loads((out / "metrics.json").read_text())["provenance"]["config"]["name"] == expected
+    assert vsredund.load_result(out).scenario.name == expected
+    assert _table(capsys, ["compare", str(path)], 1).splitlines()[0].split() == ["metric", expected]
+    from vsredund import check as chk
+
+    assert [t.name for t in chk.select_targets([str(path)], golden=tmp_path)] == [expected]
+    assert (chk.select_targets([str(path)], golden=tmp_path)[0].golden_path) == tmp_path / f"{expected}.json"
+
+
+def test_a_scenario_built_in_code_must_be_named():
+    from vsredund.config import ConfigError, Scenario
+
+    with pytest.raises(ConfigError, match="name is required for a scenario not read from a file"):
+        Scenario.from_mapping({"plant": "free-camera", "camera": {"start": [0, 0, 1, 0, 0, 0]}})
+
+
+def test_the_bundled_scenarios_are_named_by_their_files_and_so_are_their_golden_files():
+    from vsredund.check import golden_dir, load_golden
+    from vsredund.config import load_scenario, scenario_paths
+
+    for stem, path in scenario_paths().items():
+        assert load_scenario(path).name == stem
+        golden = golden_dir() / f"{stem}.json"
+        assert load_golden(golden, stem) is not None, golden  # resolves, and its "scenario" key is the name

@@ -57,7 +57,7 @@ def _write(tmp_path: Path, text: str) -> Path:
         ("start = [-0.1, 0.1, 1.0, 0, 0, 0]", "start = [1, 2]", ["[camera] start", "6 finite numbers"]),
         ('plant = "free-camera"', 'plant = "kuka"', ["plant", "'panda'"]),
         ("max_iterations = 600", "max_iterations = 1.5", ["max_iterations", "integer"]),
-        ('name = "tmp"', "", ["name is required"]),
+        ('name = "tmp"', 'name = ""', ["name must not be empty"]),
     ],
 )
 def test_bad_scenario_is_rejected_with_file_key_and_expectation(tmp_path, capsys, old, new, words):
@@ -150,3 +150,29 @@ def test_missing_package_data_is_a_clear_error(tmp_path, monkeypatch, capsys):
     assert main(["list"]) == 2
     err = capsys.readouterr().err
     assert str(tmp_path / "data" / "scenarios") in err and "reinstall" in err
+
+
+KNOWN_TABLES = (
+    "(known tables: [target], [camera], [controller], [robot], [vision], [secondary], [joint_limits], "
+    "[obstacle_avoidance], [occluder], [occlusion_avoidance], [[obstacles]])"
+)
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "message"),
+    [
+        ("[secondary]", "[secondery]", f"unknown table [secondery], did you mean [secondary]? {KNOWN_TABLES}"),
+        ("[secondary]", "[[obstacle]]", "unknown array of tables [[obstacle]], did you mean [[obstacles]]"),
+        ("[secondary]", "[zzz]", f"unknown table [zzz] {KNOWN_TABLES}"),  # nothing close: no guess
+        ("side = 0.2", "sid = 0.2", "[target] sid: unknown key, did you mean 'side'? (known keys: side, pose)"),
+        ("tolerance = 1e-4", "tolerence = 1e-4", "tolerence: unknown key, did you mean 'tolerance'? (known keys: "),
+        ("[secondary]", '[[obstacles]]\nshape = "sphere"\nsise = [0.1]\n[secondary]', "did you mean 'size'?"),
+    ],
+)
+def test_an_unknown_key_or_table_gets_a_did_you_mean(tmp_path, capsys, old, new, message):
+    assert old in GOOD
+    path = _write(tmp_path, GOOD.replace(old, new))
+    assert main(["run", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"vsredund: error: {path}: ") and err.count("\n") == 1
+    assert message in err

@@ -28,8 +28,14 @@ from vsredund.record.progress import ProgressLine
 SRC = Path(vsredund.__file__).resolve().parents[1]
 
 
-def _scenario_copy(tmp_path: Path, base: str, stem: str, *replacements: tuple[str, str]) -> Path:
+def _scenario_copy(
+    tmp_path: Path, base: str, stem: str, *replacements: tuple[str, str], keep_name: bool = False
+) -> Path:
+    """tmp_path/<stem>.toml: the bundled `base` edited, without its name key (so named by its stem) unless
+    `keep_name`."""
     text = scenario_paths()[base].read_text(encoding="utf-8")
+    if not keep_name:
+        replacements = (*replacements, (f'name = "{base}"\n', ""))
     for old, new in replacements:
         assert old in text, old
         text = text.replace(old, new)
@@ -140,7 +146,7 @@ def test_the_progress_line_shows_on_a_terminal_only():
 def test_metrics_json_records_where_the_run_came_from(tmp_path, capsys):
     path = _scenario_copy(tmp_path, "paper-case2b", "my-case", ("gain = 0.5 ", "gain = 0.6 "))
     assert main(["run", str(path), "--out", str(tmp_path / "out")]) == 0
-    # named by its file stem, not by the name = "paper-case2b" it still holds
+    # without a name key, named by its file stem
     assert capsys.readouterr().out.startswith("my-case: converged after ")
     prov = json.loads((tmp_path / "out" / "metrics.json").read_text(encoding="utf-8"))["provenance"]
     assert prov["source"] == {
@@ -169,12 +175,16 @@ def _built_in_code():
     return Scenario.from_mapping(data)
 
 
-def test_an_edited_copy_is_its_own_run_in_check(tmp_path, capsys):
-    # same name inside, another file: no REGRESSION against the original, a run without expectation
+def test_an_edited_copy_is_the_run_its_name_says_in_check(tmp_path, capsys):
+    # without the name key: its own run (named by its stem), a run without expectation
     path = _scenario_copy(tmp_path, "paper-case2b", "my-free", ("gain = 0.5 ", "gain = 0.6 "))
     assert main(["check", str(path), "--golden", str(tmp_path / "golden")]) == 1
     out = capsys.readouterr().out
     assert "NO EXPECTATION my-free" in out and "REGRESSION" not in out
+    # keeping name = "paper-case2b": that scenario's golden file, which the higher gain no longer meets
+    kept = _scenario_copy(tmp_path, "paper-case2b", "my-kept", ("gain = 0.5 ", "gain = 0.6 "), keep_name=True)
+    assert main(["check", str(kept)]) == 1
+    assert "REGRESSION paper-case2b: " in capsys.readouterr().out
 
 
 def test_a_closed_pipe_ends_quietly():

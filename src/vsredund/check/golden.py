@@ -4,7 +4,7 @@ One JSON file per scenario, ``<golden dir>/<scenario name>.json`` (default dir `
 the scenario's ``name`` (not its file path), so a scenario copied elsewhere still finds its expectations::
 
     {
-      "scenario": "paper-case2b",        # must equal the file stem
+      "scenario": "paper-case2b",        # must equal the scenario's name
       "plant": "free-camera",            # informational
       "kind": "deterministic",           # "deterministic" | "rendered": which default tolerances --update uses
       "quick": true,                     # optional: also run this scenario under `check --quick`
@@ -90,7 +90,7 @@ def load_golden(path: Path, name: str | None = None) -> dict[str, Any] | None:
     if not isinstance(golden, dict) or not isinstance(golden.get("metrics"), dict):
         raise GoldenError(f'{path}: expected an object with a "metrics" object')
     if name is not None and golden.get("scenario", name) != name:
-        raise GoldenError(f'{path}: "scenario" is {golden.get("scenario")!r}, expected {name!r} (the file stem)')
+        raise GoldenError(f'{path}: "scenario" is {golden.get("scenario")!r}, expected {name!r} (the scenario name)')
     if "quick" in golden and not isinstance(golden["quick"], bool):
         raise GoldenError(f'{path}: "quick" must be true or false')
     for metric, spec in golden["metrics"].items():

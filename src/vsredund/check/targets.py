@@ -42,13 +42,13 @@ def select_targets(names: Iterable[str], *, quick: bool = False, golden: Path | 
     seen: dict[str, Path] = {}
     for path in paths:
         scenario = load_scenario(path)
-        name = scenario.run_name  # the file stem: an edited copy of a bundled file is its own run
+        name = scenario.name  # its `name` key, else the file stem (an edited copy that keeps the name is that run)
         if name in seen:
             if seen[name].resolve() == path.resolve():
                 continue
             raise GoldenError(
                 f"two scenario files are called {name!r} ({seen[name]} and {path}); "
-                "golden files are keyed by file stem, so check them separately"
+                "golden files are keyed by scenario name, so check them separately"
             )
         seen[name] = path
         gpath = gdir / f"{name}.json"

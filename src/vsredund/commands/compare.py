@@ -66,9 +66,9 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     runs, results = [], []
     for source in sources:
         if isinstance(source, Result):
-            name, traj, metrics = source.scenario.run_name, source.trajectory, source.metrics
+            name, traj, metrics = source.scenario.name, source.trajectory, source.metrics
         else:
-            name, traj = source.run_name, build_loop(source).run()
+            name, traj = source.name, build_loop(source).run()
             metrics = compute_metrics(traj)
         runs.append((name, traj))
         results.append((name, metrics))

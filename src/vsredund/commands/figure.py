@@ -34,12 +34,12 @@ def _cmd_figure(args: argparse.Namespace) -> int:
     for ref, source in zip(args.scenarios, sources, strict=True):
         t0 = time.perf_counter()
         if isinstance(source, Result):
-            name, traj, images, how = source.scenario.run_name, source.trajectory, [], f"read from {ref}"
+            name, traj, images, how = source.scenario.name, source.trajectory, [], f"read from {ref}"
         else:
             loop = build_loop(source)
             kept = WristSnapshots()  # wrist images (rendered runs only): three at most
             loop.observers.append(kept)
-            name, traj = source.run_name, loop.run()
+            name, traj = source.name, loop.run()
             images, how = kept.images(), f"in {(time.perf_counter() - t0) * 1e3:.0f} ms"
         status = (
             "converged"

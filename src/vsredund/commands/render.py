@@ -20,7 +20,7 @@ def _cmd_render(args: argparse.Namespace) -> int:
     check_output("--out", args.out, folder=True)
     scenario = load_scenario(resolve_scenario(args.scenario))
     if not scenario.plant.is_arm:
-        name = scenario.run_name
+        name = scenario.name
         print(f"vsredund: error: {name} is a free-camera scenario: there is no scene to render", file=sys.stderr)
         return EXIT_USAGE
     from vsredund.sim.mujoco import render_views

@@ -62,7 +62,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     elapsed = time.perf_counter() - t0
     traj, metrics, status = result.trajectory, result.metrics, result.status.value
     print(
-        f"{scenario.run_name}: {status} after {metrics['iterations']} iterations "
+        f"{scenario.name}: {status} after {metrics['iterations']} iterations "
         f"(final ||e|| = {_fmt(metrics['final_error_norm'])}, "
         f"secondary active {metrics['secondary_active_iterations']} it., "
         f"share {metrics['secondary_share']:.3f}) in {elapsed * 1e3:.1f} ms"
@@ -78,7 +78,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
             # the run was streamed: the figure reads its rows back from the file
             columns, data = read_trajectory_csv(written[0])
             whole = dataclasses.replace(traj, columns=columns, data=data, streamed_rows=None, summary=None)
-            written.append(plot_run([(scenario.run_name, whole)], args.out / FIGURE_FILE))
+            written.append(plot_run([(scenario.name, whole)], args.out / FIGURE_FILE))
         for path in written:
             print(f"  wrote {path}")
     if args.rerun is not None:

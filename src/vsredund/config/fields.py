@@ -9,6 +9,7 @@ name to the message. The same declarations generate the README's format table (:
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import functools
 import typing
 from collections.abc import Callable, Collection, Iterable, Mapping
@@ -39,6 +40,7 @@ __all__ = [
     "Section",
     "Vec6",
     "describe",
+    "did_you_mean",
     "internal",
     "setting",
     "toml_key",
@@ -256,6 +258,12 @@ def _coerce_sections(item: Any, where: str, value: Any) -> tuple[Any, ...]:
     return tuple(out)
 
 
+def did_you_mean(word: str, known: Iterable[str], shown: Callable[[str], str] = repr) -> str:
+    """ ", did you mean 'side'?" when `word` is close to some of `known` (difflib's ratio >= 0.6), else ""."""
+    close = difflib.get_close_matches(word, list(known), n=3)
+    return f", did you mean {' or '.join(shown(c) for c in close)}?" if close else ""
+
+
 def _must(rng: Range, key: str) -> str:
     text = rng.text(key)
     return f"be {text}" if text[0] in "<>" else f"satisfy {text}"
@@ -335,7 +343,8 @@ class Section:
             raise ConfigError(f"{cls.where(renamed[0])} was renamed: use {cls.RENAMED[renamed[0]]}")
         if unknown:
             known = ", ".join(by_key)
-            raise ConfigError(f"{cls.where(unknown[0])}: unknown key (known keys: {known})")
+            hint = did_you_mean(unknown[0], list(by_key))
+            raise ConfigError(f"{cls.where(unknown[0])}: unknown key{hint} (known keys: {known})")
         return by_key
 
     def to_mapping(self, keys: Collection[str] | None = None) -> dict[str, Any]:

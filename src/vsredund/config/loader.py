@@ -9,7 +9,7 @@ import tomllib
 from pathlib import Path
 from typing import Any
 
-from vsredund.config.fields import ConfigError
+from vsredund.config.fields import ConfigError, did_you_mean
 from vsredund.config.sections import Scenario
 from vsredund.errors import ScenarioError
 from vsredund.resources import bundled_scenario_paths, bundled_scenarios_dir
@@ -46,8 +46,11 @@ def parse_scenario(raw: dict[str, Any], source: str, path: Path | None = None) -
             if isinstance(value, dict) and table in ARRAY_TABLES:
                 raise ConfigError(f"[{table}] must be an array of tables: write [[{table}]], once per entry")
             if isinstance(value, dict) and table not in TABLES:
-                known = ", ".join(f"[{t}]" for t in TABLES)
-                raise ConfigError(f"unknown table [{table}] (known tables: {known})")
+                raise ConfigError(f"unknown table [{table}]{_table_hint(table)} (known tables: {_KNOWN_TABLES})")
+            is_array = isinstance(value, list) and value and all(isinstance(v, dict) for v in value)
+            if is_array and table not in ARRAY_TABLES and table not in TABLES:
+                hint = _table_hint(table)
+                raise ConfigError(f"unknown array of tables [[{table}]]{hint} (known tables: {_KNOWN_TABLES})")
         if raw.get("plant") == "free-camera":
             for table in _ARM_TABLES:  # even with default values: a table that is given must act
                 if table in raw:
@@ -56,6 +59,15 @@ def parse_scenario(raw: dict[str, Any], source: str, path: Path | None = None) -
     except ConfigError as exc:
         raise ScenarioError(f"{source}: {exc}") from None
     return scenario
+
+
+_KNOWN_TABLES = ", ".join([*(f"[{t}]" for t in TABLES), *(f"[[{t}]]" for t in ARRAY_TABLES)])
+
+
+def _table_hint(table: str) -> str:
+    """ ", did you mean [secondary]?" for a misspelt table name, as the known tables are written."""
+    written = {t: f"[{t}]" for t in TABLES} | {t: f"[[{t}]]" for t in ARRAY_TABLES}
+    return did_you_mean(table, written, written.__getitem__)
 
 
 def load_scenario(path: Path | str) -> Scenario:

@@ -23,6 +23,7 @@ import math
 import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -221,13 +222,19 @@ _JOINT_SPEED_DEFAULT = 30.0  # rad/s: compared with, to refuse the key on the fr
 _ROBOT_DEFAULT, _VISION_DEFAULT = RobotConfig(), VisionConfig()
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)  # keywords only: `name` (defaulted) stays first, before the required keys
 class Scenario(Section):
     """A whole scenario. Build it from a file (:func:`vsredund.config.load_scenario`), in code, or vary one
     with :meth:`with_`; every way is validated the same."""
 
     TABLE = ""
-    name: str = setting(None, "scenario name (the file stem by convention)", required=True)
+    # One rule for the name: the `name` key if given, else the file's stem. It is what every output calls the
+    # run: the summary line, figure columns, metrics.json, golden files, sweep rows and recordings.
+    name: str = setting(
+        None,
+        "what outputs, golden files and messages call the scenario",
+        default_text="the file's stem",
+    )
     plant: PlantKind = setting(None, "what is servoed", required=True)
     camera: CameraConfig = setting(None, "start and goal", required=True)
     description: str = setting("", "one line shown by `vsredund list`")
@@ -272,7 +279,20 @@ class Scenario(Section):
     occlusion_avoidance: OcclusionAvoidanceConfig | None = None
     path: Any = internal()  # the file it was read from (a Path), None when built in code
 
+    @classmethod
+    def from_mapping(cls, values: Mapping[str, Any], **internal_fields: Any) -> Any:
+        """As :meth:`Section.from_mapping`; without a `name` key the scenario is named by its file's stem
+        (``internal_fields["path"]``), and one not read from a file must give a name."""
+        if "name" not in values:
+            path = internal_fields.get("path")
+            if path is None:
+                raise ConfigError("name is required for a scenario not read from a file (a file's is its stem)")
+            values = {"name": Path(path).stem, **values}
+        return super().from_mapping(values, **internal_fields)
+
     def check(self) -> None:
+        if not self.name:
+            raise ConfigError("name must not be empty (leave the key out to name the scenario by its file)")
         if not self.plant.is_arm:
             for table, section, default in (
                 ("robot", self.robot, _ROBOT_DEFAULT),
@@ -348,12 +368,6 @@ class Scenario(Section):
     @property
     def max_command_angular_speed_rad(self) -> float:
         return math.radians(self.max_command_angular_speed)
-
-    @property
-    def run_name(self) -> str:
-        """What outputs and golden files call this run: the file's stem when read from a file (an edited copy
-        is its own run, whatever its `name` key says), its name when built in code."""
-        return self.path.stem if self.path is not None else self.name
 
     @property
     def label(self) -> str:
