@@ -5,6 +5,7 @@
     result.status, result.metrics["iterations"], result.trajectory["error_norm"]
     faster = vsredund.load("paper-case2b").with_(controller={"gain": 0.8})
     vsredund.run(faster, secondary_tasks=[MyTask()], observers=[MyProgress()])
+    vsredund.load_result("out/paper-case2b")                # a saved run folder, read back without running
 
 Your own scheme plugs in through the same contracts the built-in parts implement: a secondary task
 (:class:`vsredund.control.SecondaryTask`: ``joint_velocity(ctx)``), a feature task

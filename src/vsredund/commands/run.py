@@ -127,7 +127,11 @@ def register(sub: argparse._SubParsersAction) -> None:
             "iterations done are written). A progress line is shown on stderr when it is a terminal."
         ),
     )
-    p.add_argument("scenario", help="a bundled scenario name or a path to a .toml file")
+    p.add_argument(
+        "scenario",
+        help="a bundled scenario name or a path to a .toml file (a folder never shadows a bundled name); the "
+        "run is called by the file's name key, else its stem",
+    )
     p.add_argument(
         "--out",
         type=Path,
