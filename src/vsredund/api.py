@@ -140,11 +140,12 @@ def run(
     """Run one scenario to its end; extra secondary tasks are summed with the scenario's (P·Σg), a feature
     task or a controller replaces the built-in one. ``engine="compiled"`` runs a free-camera scenario through
     the numba kernel (held to the numpy reference to 1e-12); what it does not cover runs on numpy, with a
-    one-line notice on stderr. With `out`, an earlier run's files there (trajectory.csv, metrics.json,
-    figure.png) are removed first, then the rows are streamed to out/trajectory.csv as they are produced
-    (memory flat in the number of iterations; ``result.trajectory.data`` then holds only the last row) and
-    :meth:`Result.write` adds metrics.json. `on_loop` gets the built loop before the run (e.g. to call
-    :meth:`ServoLoop.request_stop` from a signal handler)."""
+    one-line notice on stderr. With `out`, an earlier run's files there (a folder with a metrics.json: its
+    trajectory.csv, metrics.json and figure.png) are removed first, then the rows are streamed to
+    out/trajectory.csv as they are produced (memory flat in the number of iterations;
+    ``result.trajectory.data`` then holds only the last row) and :meth:`Result.write` adds metrics.json.
+    `on_loop` gets the built loop before the run (e.g. to call :meth:`ServoLoop.request_stop` from a signal
+    handler)."""
     sc = scenario if isinstance(scenario, Scenario) else load(scenario)
     if engine not in ENGINES:
         raise ValueError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")

@@ -50,8 +50,10 @@ def test_the_python_api_clears_the_folder_too(tmp_path, engine):
     out = tmp_path / "out"
     out.mkdir()
     (out / "figure.png").write_bytes(b"an earlier run's figure")
+    (out / "metrics.json").write_text("{}")  # what makes the folder an earlier run's
     result = vsredund.run("paper-case1c", engine=engine, out=out)
     assert not (out / "figure.png").exists()  # gone before the run: an interrupted run mixes no two runs
+    assert not (out / "metrics.json").exists()
     result.write(out)
     assert sorted(p.name for p in out.iterdir()) == ["metrics.json", "trajectory.csv"]
 
@@ -203,3 +205,12 @@ def test_the_bundled_scenarios_are_named_by_their_files_and_so_are_their_golden_
         assert load_scenario(path).name == stem
         golden = golden_dir() / f"{stem}.json"
         assert load_golden(golden, stem) is not None, golden  # resolves, and its "scenario" key is the name
+
+
+def test_a_folder_that_holds_no_earlier_run_keeps_its_files(tmp_path, capsys):
+    # no metrics.json: the figure.png there is not an earlier run's, and a run without --plot leaves it alone
+    (tmp_path / "figure.png").write_bytes(b"my own figure")
+    assert main(["run", "paper-case1c", "--out", str(tmp_path)]) == 0
+    capsys.readouterr()
+    assert (tmp_path / "figure.png").read_bytes() == b"my own figure"
+    assert (tmp_path / "metrics.json").is_file() and (tmp_path / "trajectory.csv").is_file()

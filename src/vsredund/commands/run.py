@@ -137,9 +137,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         type=Path,
         default=None,
         metavar="DIR",
-        help="write metrics.json and trajectory.csv (rows streamed) here; an earlier run's trajectory.csv, "
-        "metrics.json and figure.png in DIR are removed first (DIR holds this run only, other files are left "
-        "alone); `vsredund compare` and `figure` reopen DIR without re-running",
+        help="write metrics.json and trajectory.csv (rows streamed) here; when DIR holds an earlier run (a "
+        "metrics.json), its trajectory.csv, metrics.json and figure.png are removed first (DIR holds this run "
+        "only; other files are left alone); `vsredund compare` and `figure` reopen DIR without re-running",
     )
     p.add_argument("--plot", action="store_true", help="also write figure.png (paper Fig. 2/3 layout) in --out")
     p.add_argument(

@@ -85,10 +85,12 @@ class TrajectoryCsvStream:
 
 def clear_run_files(out_dir: Path, keep: tuple[str, ...] = ()) -> None:
     """Remove an earlier run's files from `out_dir` (:data:`RUN_FILES` and their temporary files), except
-    `keep`: a run folder holds one run's files only, never a new metrics.json beside an old figure.png. Other
-    files in the folder are not vsredund's and are left alone."""
+    `keep`: a run folder holds one run's files only, never a new metrics.json beside an old figure.png. An
+    earlier run is recognised by its metrics.json: in a folder without one, a trajectory.csv or figure.png is
+    someone else's and stays (a run overwrites only the names it writes); other files always stay."""
+    earlier_run = (out_dir / METRICS_FILE).is_file()
     for name in RUN_FILES:
-        if name not in keep:
+        if earlier_run and name not in keep:
             (out_dir / name).unlink(missing_ok=True)
         (out_dir / f"{name}.tmp").unlink(missing_ok=True)
 
