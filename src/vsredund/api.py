@@ -5,6 +5,7 @@
     result.status, result.metrics["iterations"], result.trajectory["error_norm"]
     faster = vsredund.load("paper-case2b").with_(controller={"gain": 0.8})
     vsredund.run(faster, secondary_tasks=[MyTask()], observers=[MyProgress()])
+    vsredund.load_result("out/paper-case2b")                # a saved run folder, read back without running
 
 Your own scheme plugs in through the same contracts the built-in parts implement: a secondary task
 (:class:`vsredund.control.SecondaryTask`: ``joint_velocity(ctx)``), a feature task
@@ -34,7 +35,7 @@ from vsredund.servo import Controller, ServoLoop, ServoObserver
 from vsredund.trajectory import Trajectory
 from vsredund.vision.tasks import FeatureTask
 
-__all__ = ["ENGINES", "Result", "Status", "load", "run"]
+__all__ = ["ENGINES", "Result", "Status", "load", "load_result", "run"]
 
 ENGINES = ("numpy", "compiled")
 
@@ -69,15 +70,28 @@ class Result:
 
     def write(self, out_dir: Path | str) -> list[Path]:
         """metrics.json (with the provenance) and trajectory.csv in `out_dir` (created); a streamed run's
-        trajectory.csv is already on disk and is copied only if `out_dir` is another folder."""
-        from vsredund.record.files import write_metrics, write_run
+        trajectory.csv is already on disk and is copied only if `out_dir` is another folder. An earlier run's
+        files there are replaced or removed (figure.png): the folder holds this run only."""
+        from vsredund.record.files import (
+            METRICS_FILE,
+            PROVENANCE_KEY,
+            TRAJECTORY_FILE,
+            TRAJECTORY_INFO_KEY,
+            clear_run_files,
+            trajectory_info,
+            write_metrics,
+            write_run,
+        )
 
         out_dir = Path(out_dir)
-        metrics = {**self.metrics, "provenance": self.provenance} if self.provenance else self.metrics
+        metrics = {**self.metrics, TRAJECTORY_INFO_KEY: trajectory_info(self.trajectory)}
+        if self.provenance:
+            metrics[PROVENANCE_KEY] = self.provenance
         if self.streamed_to is None:
             return write_run(out_dir, self.trajectory, metrics)
         out_dir.mkdir(parents=True, exist_ok=True)
-        csv_path = out_dir / self.streamed_to.name
+        clear_run_files(out_dir, keep=(TRAJECTORY_FILE, METRICS_FILE))
+        csv_path = out_dir / TRAJECTORY_FILE
         if csv_path.resolve() != self.streamed_to.resolve():
             shutil.copyfile(self.streamed_to, csv_path)
         return [csv_path, write_metrics(out_dir, metrics)]
@@ -86,6 +100,30 @@ class Result:
 def load(scenario: str | Path) -> Scenario:
     """A bundled scenario by name, or a scenario file by path, validated."""
     return load_scenario(resolve_scenario(str(scenario)))
+
+
+def load_result(out_dir: Path | str) -> Result:
+    """The :class:`Result` of a run saved in `out_dir` (``vsredund run NAME --out DIR``, or
+    :meth:`Result.write`), without running it again: the metrics, status, stop reason and events of
+    metrics.json, every row of trajectory.csv (exact: the file holds full float64 precision), and the scenario
+    rebuilt from the resolved config metrics.json records (``scenario.path`` is None: the file it came from
+    may have changed since; ``provenance["source"]`` says where it was). A folder that is not a run's, or one
+    written by a vsredund without metrics.json's ``trajectory_info``, raises a VsredundError saying so."""
+    from vsredund.config import ConfigError
+    from vsredund.errors import ScenarioError
+    from vsredund.record.files import METRICS_FILE, RunFolderError, read_run
+
+    out_dir = Path(out_dir)
+    if not out_dir.is_dir():
+        raise RunFolderError(f"{out_dir}: no such folder (a run folder holds metrics.json and trajectory.csv)")
+    metrics, prov, trajectory = read_run(out_dir)
+    try:
+        scenario = Scenario.from_mapping(prov["config"])
+    except KeyError:
+        raise RunFolderError(f"{out_dir / METRICS_FILE}: no provenance config to rebuild the scenario from") from None
+    except ConfigError as exc:
+        raise ScenarioError(f"{out_dir / METRICS_FILE}: the recorded config: {exc}") from None
+    return Result(scenario, trajectory, metrics, prov, None)
 
 
 def run(
@@ -102,13 +140,19 @@ def run(
     """Run one scenario to its end; extra secondary tasks are summed with the scenario's (P·Σg), a feature
     task or a controller replaces the built-in one. ``engine="compiled"`` runs a free-camera scenario through
     the numba kernel (held to the numpy reference to 1e-12); what it does not cover runs on numpy, with a
-    one-line notice on stderr. With `out`, the rows are streamed to out/trajectory.csv as they are produced
-    (memory flat in the number of iterations; ``result.trajectory.data`` then holds only the last row) and
-    :meth:`Result.write` adds metrics.json. `on_loop` gets the built loop before the run (e.g. to call
-    :meth:`ServoLoop.request_stop` from a signal handler)."""
+    one-line notice on stderr. With `out`, an earlier run's files there (a folder with a metrics.json: its
+    trajectory.csv, metrics.json and figure.png) are removed first, then the rows are streamed to
+    out/trajectory.csv as they are produced (memory flat in the number of iterations;
+    ``result.trajectory.data`` then holds only the last row) and :meth:`Result.write` adds metrics.json.
+    `on_loop` gets the built loop before the run (e.g. to call :meth:`ServoLoop.request_stop` from a signal
+    handler)."""
     sc = scenario if isinstance(scenario, Scenario) else load(scenario)
     if engine not in ENGINES:
         raise ValueError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
+    if out is not None and Path(out).is_dir():
+        from vsredund.record.files import clear_run_files
+
+        clear_run_files(Path(out))  # an earlier run's files go now: an interrupted run leaves no mix of two
     if engine == "compiled":
         from vsredund.kernel import free_camera_run, run_free_camera_compiled, unsupported
 
@@ -121,10 +165,10 @@ def run(
     loop = build_loop(sc)
     sink = None
     if out is not None:
-        from vsredund.record.files import TrajectoryCsvStream
+        from vsredund.record.files import TRAJECTORY_FILE, TrajectoryCsvStream
 
         Path(out).mkdir(parents=True, exist_ok=True)
-        sink = loop.row_sink = TrajectoryCsvStream(Path(out) / "trajectory.csv")
+        sink = loop.row_sink = TrajectoryCsvStream(Path(out) / TRAJECTORY_FILE)
     if secondary_tasks:
         loop.controller.tasks = [*loop.controller.tasks, *secondary_tasks]
     if feature_task is not None:

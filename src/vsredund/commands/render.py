@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from vsredund.cli_util import EXIT_OK, EXIT_USAGE
+from vsredund.cli_util import EXIT_OK, EXIT_USAGE, check_output
 
 __all__ = ["ORDER", "register"]
 
@@ -17,9 +17,10 @@ def _cmd_render(args: argparse.Namespace) -> int:
     from vsredund.build import arm_start
     from vsredund.config import load_scenario, resolve_scenario
 
+    check_output("--out", args.out, folder=True)
     scenario = load_scenario(resolve_scenario(args.scenario))
     if not scenario.plant.is_arm:
-        name = scenario.run_name
+        name = scenario.name
         print(f"vsredund: error: {name} is a free-camera scenario: there is no scene to render", file=sys.stderr)
         return EXIT_USAGE
     from vsredund.sim.mujoco import render_views
@@ -49,6 +50,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         description="Render the wrist camera image and an outside view of an arm scenario at its start configuration.",
     )
     p.add_argument("scenario", help="an arm scenario name or a path to a .toml file")
-    p.add_argument("--out", type=Path, required=True, help="folder for the PNG files")
+    p.add_argument(
+        "--out",
+        type=Path,
+        required=True,
+        metavar="DIR",
+        help="folder for <robot>_wrist.png and <robot>_outside.png (created; both replaced on every render, "
+        "other files left alone)",
+    )
     p.add_argument("--pretty", action="store_true", help="shadows and multisampling (slow on a software rasteriser)")
     p.set_defaults(func=_cmd_render)

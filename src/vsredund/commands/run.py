@@ -10,7 +10,7 @@ import time
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from vsredund.cli_util import EXIT_FAILED, EXIT_OK, EXIT_USAGE, exit_interrupted, stop_on_signals
+from vsredund.cli_util import EXIT_FAILED, EXIT_OK, EXIT_USAGE, check_output, exit_interrupted, stop_on_signals
 
 if TYPE_CHECKING:
     from vsredund.servo import ServoLoop, ServoObserver
@@ -51,14 +51,12 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if args.plot and args.out is None:
         print("vsredund: error: --plot needs --out DIR", file=sys.stderr)
         return EXIT_USAGE
+    # before any work: a bad output path must not cost a whole run
+    if args.out is not None:
+        check_output("--out", args.out, folder=True)
+    if args.rerun is not None:
+        check_output("--rerun", args.rerun, folder=False)
     scenario = load(args.scenario)
-    if args.out is not None:  # before any work: a bad --out must not cost a whole run
-        from vsredund.record.files import check_out_dir
-
-        problem = check_out_dir(args.out)
-        if problem is not None:
-            print(f"vsredund: error: --out {args.out}: {problem}", file=sys.stderr)
-            return EXIT_USAGE
     from vsredund.record.progress import ProgressLine
 
     observers: list[ServoObserver] = list(ProgressLine.if_terminal(scenario.max_iterations))
@@ -73,7 +71,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     elapsed = time.perf_counter() - t0
     traj, metrics, status = result.trajectory, result.metrics, result.status.value
     print(
-        f"{scenario.run_name}: {status} after {metrics['iterations']} iterations "
+        f"{scenario.name}: {status} after {metrics['iterations']} iterations "
         f"(final ||e|| = {_fmt(metrics['final_error_norm'])}, "
         f"secondary active {metrics['secondary_active_iterations']} it., "
         f"share {metrics['secondary_share']:.3f}) in {elapsed * 1e3:.1f} ms"
@@ -83,13 +81,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if args.out is not None:
         written = result.write(args.out)
         if args.plot:
-            from vsredund.record.files import read_trajectory_csv
+            from vsredund.record.files import FIGURE_FILE, read_trajectory_csv
             from vsredund.record.plots import plot_run
 
             # the run was streamed: the figure reads its rows back from the file
             columns, data = read_trajectory_csv(written[0])
             whole = dataclasses.replace(traj, columns=columns, data=data, streamed_rows=None, summary=None)
-            written.append(plot_run([(scenario.run_name, whole)], args.out / "figure.png"))
+            written.append(plot_run([(scenario.name, whole)], args.out / FIGURE_FILE))
         for path in written:
             print(f"  wrote {path}")
     if args.rerun is not None:
@@ -138,8 +136,20 @@ def register(sub: argparse._SubParsersAction) -> None:
             "iterations done are written). A progress line is shown on stderr when it is a terminal."
         ),
     )
-    p.add_argument("scenario", help="a bundled scenario name or a path to a .toml file")
-    p.add_argument("--out", type=Path, default=None, help="write metrics.json and trajectory.csv (rows streamed) here")
+    p.add_argument(
+        "scenario",
+        help="a bundled scenario name or a path to a .toml file (a folder never shadows a bundled name); the "
+        "run is called by the file's name key, else its stem",
+    )
+    p.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="write metrics.json and trajectory.csv (rows streamed) here; when DIR holds an earlier run (a "
+        "metrics.json), its trajectory.csv, metrics.json and figure.png are removed first (DIR holds this run "
+        "only; other files are left alone); `vsredund compare` and `figure` reopen DIR without re-running",
+    )
     p.add_argument("--plot", action="store_true", help="also write figure.png (paper Fig. 2/3 layout) in --out")
     p.add_argument(
         "--engine",

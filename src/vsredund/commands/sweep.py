@@ -14,12 +14,13 @@ import sys
 from pathlib import Path
 from types import FrameType
 
-from vsredund.cli_util import EXIT_OK, exit_interrupted
+from vsredund.cli_util import EXIT_OK, check_output, exit_interrupted
 
 ORDER = 40
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
+    check_output("--out", args.out, folder=True)
     from vsredund.sweep.backends import Backend, DaskBackend, LocalBackend
     from vsredund.sweep.engine import select_engine
     from vsredund.sweep.execute import run_sweep
@@ -73,6 +74,8 @@ def _interrupted(args: argparse.Namespace) -> str:
 
 
 def _cmd_report(args: argparse.Namespace) -> int:
+    if args.plot is not None:
+        check_output("--plot", args.plot, folder=False)
     from vsredund.sweep.report import plot_report, summarise
     from vsredund.sweep.results import read_results
 

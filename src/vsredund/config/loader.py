@@ -4,11 +4,12 @@ refuses unknown tables and tables that do not apply to the plant, and adds the f
 from __future__ import annotations
 
 import difflib
+import os
 import tomllib
 from pathlib import Path
 from typing import Any
 
-from vsredund.config.fields import ConfigError
+from vsredund.config.fields import ConfigError, did_you_mean
 from vsredund.config.plant import ARM_ONLY, FREE_CAMERA, looks_like_path
 from vsredund.config.sections import Scenario
 from vsredund.errors import ScenarioError
@@ -46,8 +47,11 @@ def parse_scenario(raw: dict[str, Any], source: str, path: Path | None = None) -
             if isinstance(value, dict) and table in ARRAY_TABLES:
                 raise ConfigError(f"[{table}] must be an array of tables: write [[{table}]], once per entry")
             if isinstance(value, dict) and table not in TABLES:
-                known = ", ".join(f"[{t}]" for t in TABLES)
-                raise ConfigError(f"unknown table [{table}] (known tables: {known})")
+                raise ConfigError(f"unknown table [{table}]{_table_hint(table)} (known tables: {_KNOWN_TABLES})")
+            is_array = isinstance(value, list) and value and all(isinstance(v, dict) for v in value)
+            if is_array and table not in ARRAY_TABLES and table not in TABLES:
+                hint = _table_hint(table)
+                raise ConfigError(f"unknown array of tables [[{table}]]{hint} (known tables: {_KNOWN_TABLES})")
         plant = raw.get("plant")
         if plant == FREE_CAMERA:
             for table in _ARM_TABLES:  # even with default values: a table that is given must act
@@ -60,6 +64,15 @@ def parse_scenario(raw: dict[str, Any], source: str, path: Path | None = None) -
     except ConfigError as exc:
         raise ScenarioError(f"{source}: {exc}") from None
     return scenario
+
+
+_KNOWN_TABLES = ", ".join([*(f"[{t}]" for t in TABLES), *(f"[[{t}]]" for t in ARRAY_TABLES)])
+
+
+def _table_hint(table: str) -> str:
+    """ ", did you mean [secondary]?" for a misspelt table name, as the known tables are written."""
+    written = {t: f"[{t}]" for t in TABLES} | {t: f"[[{t}]]" for t in ARRAY_TABLES}
+    return did_you_mean(table, written, written.__getitem__)
 
 
 def load_scenario(path: Path | str) -> Scenario:
@@ -89,17 +102,19 @@ def scenario_paths(directory: Path | None = None) -> dict[str, Path]:
 
 
 def resolve_scenario(name_or_path: str) -> Path:
-    """A bundled scenario's name or a path to a .toml file (anywhere)."""
+    """A scenario file by its path, else a bundled scenario by its name. A scenario path is a file: a folder
+    (e.g. a run's output folder called like the scenario it ran, ``--out paper-case2b``) never shadows a
+    bundled name, and names a scenario nowhere."""
     candidate = Path(name_or_path)
-    if candidate.suffix == ".toml" or candidate.exists():
-        if not candidate.is_file():
-            raise ScenarioError(f"{candidate}: no such scenario file")
+    if candidate.is_file():
         return candidate
     known = scenario_paths()
-    if name_or_path not in known:
-        close = difflib.get_close_matches(name_or_path, list(known), n=3)
-        hint = f" (did you mean {' or '.join(repr(c) for c in close)}?)" if close else ""
-        raise ScenarioError(
-            f"unknown scenario {name_or_path!r}{hint}; `vsredund list` shows the {len(known)} bundled ones"
-        )
-    return known[name_or_path]
+    if name_or_path in known:
+        return known[name_or_path]
+    if candidate.is_dir():
+        raise ScenarioError(f"{candidate}: is a folder, not a scenario file (a .toml file or a bundled name)")
+    if candidate.suffix == ".toml" or any(sep and sep in name_or_path for sep in (os.sep, os.altsep)):
+        raise ScenarioError(f"{candidate}: no such scenario file")
+    close = difflib.get_close_matches(name_or_path, list(known), n=3)
+    hint = f" (did you mean {' or '.join(repr(c) for c in close)}?)" if close else ""
+    raise ScenarioError(f"unknown scenario {name_or_path!r}{hint}; `vsredund list` shows the {len(known)} bundled ones")

@@ -1,20 +1,45 @@
-"""trajectory.csv and metrics.json. Written atomically (temporary file, then rename) so that an
-interrupted run never leaves a half-written file that looks complete."""
+"""trajectory.csv and metrics.json, written and read back. Written atomically (temporary file, then rename)
+so that an interrupted run never leaves a half-written file that looks complete.
+
+trajectory.csv holds every float at full float64 precision (``repr``, which round-trips exactly), so a run
+folder read back (:func:`read_run`) gives the very numbers the run produced. Beside the metrics, metrics.json
+holds two keys that are not metrics: ``provenance`` (:mod:`vsredund.provenance`) and ``trajectory_info``, what
+a :class:`~vsredund.trajectory.Trajectory` holds beyond its rows (:func:`trajectory_info`).
+"""
 
 from __future__ import annotations
 
 import json
 import os
-import tempfile
 import warnings
 from pathlib import Path
 from typing import Any, TextIO
 
 import numpy as np
 
+from vsredund.errors import VsredundError
+from vsredund.plant import JointInfo
 from vsredund.trajectory import Trajectory, current_column
 
-__all__ = ["read_trajectory_csv", "trajectory_csv", "write_run"]
+__all__ = [
+    "FIGURE_FILE",
+    "METRICS_FILE",
+    "PROVENANCE_KEY",
+    "RUN_FILES",
+    "TRAJECTORY_FILE",
+    "TRAJECTORY_INFO_KEY",
+    "RunFolderError",
+    "clear_run_files",
+    "read_run",
+    "read_trajectory_csv",
+    "trajectory_csv",
+    "trajectory_info",
+    "write_run",
+]
+
+TRAJECTORY_FILE, METRICS_FILE, FIGURE_FILE = "trajectory.csv", "metrics.json", "figure.png"
+RUN_FILES = (TRAJECTORY_FILE, METRICS_FILE, FIGURE_FILE)  # every file a run writes in its folder
+PROVENANCE_KEY, TRAJECTORY_INFO_KEY = "provenance", "trajectory_info"  # metrics.json keys that are not metrics
 
 
 def _atomic_write(path: Path, text: str) -> None:
@@ -59,37 +84,112 @@ class TrajectoryCsvStream:
             os.replace(self._tmp, self.path)
 
 
+def clear_run_files(out_dir: Path, keep: tuple[str, ...] = ()) -> None:
+    """Remove an earlier run's files from `out_dir` (:data:`RUN_FILES` and their temporary files), except
+    `keep`: a run folder holds one run's files only, never a new metrics.json beside an old figure.png. An
+    earlier run is recognised by its metrics.json: in a folder without one, a trajectory.csv or figure.png is
+    someone else's and stays (a run overwrites only the names it writes); other files always stay."""
+    earlier_run = (out_dir / METRICS_FILE).is_file()
+    for name in RUN_FILES:
+        if earlier_run and name not in keep:
+            (out_dir / name).unlink(missing_ok=True)
+        (out_dir / f"{name}.tmp").unlink(missing_ok=True)
+
+
 def write_metrics(out_dir: Path, metrics: dict[str, Any]) -> Path:
-    json_path = out_dir / "metrics.json"
+    json_path = out_dir / METRICS_FILE
     _atomic_write(json_path, json.dumps(metrics, indent=2, sort_keys=True, default=_json_default) + "\n")
     return json_path
 
 
 def write_run(out_dir: Path | str, traj: Trajectory, metrics: dict[str, Any]) -> list[Path]:
-    """trajectory.csv and metrics.json in `out_dir` (created); the paths written."""
+    """trajectory.csv and metrics.json in `out_dir` (created), an earlier run's figure.png removed; the paths
+    written."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    csv_path = out_dir / "trajectory.csv"
+    clear_run_files(out_dir, keep=(TRAJECTORY_FILE, METRICS_FILE))
+    csv_path = out_dir / TRAJECTORY_FILE
     _atomic_write(csv_path, trajectory_csv(traj))
     return [csv_path, write_metrics(out_dir, metrics)]
 
 
-def check_out_dir(out_dir: Path) -> str | None:
-    """Why `out_dir` cannot receive a run's files (None: it can), checked before any work and without creating
-    anything (a run refused later writes nothing): it must be a folder, or be creatable in a writable one."""
-    if out_dir.exists() and not out_dir.is_dir():
-        return f"{out_dir} exists and is not a folder"
-    existing = out_dir
-    while not existing.exists():
-        existing = existing.parent
-    if not existing.is_dir():
-        return f"cannot create the folder {out_dir}: {existing} is not a folder"
-    try:  # a real write: permission bits alone say nothing for root or on a read-only mount
-        with tempfile.TemporaryFile(dir=existing):
-            pass
-    except OSError as exc:
-        return f"cannot write in the folder {existing} ({exc.strerror})"
-    return None
+def trajectory_info(traj: Trajectory) -> dict[str, Any]:
+    """What reopening `traj` needs beyond trajectory.csv and the metrics (metrics.json's ``trajectory_info``):
+    control period, desired features, joints and their limits, and which metrics the plant and the build
+    added (their values are the metrics')."""
+    joints = traj.joints
+    return {
+        "dt_s": traj.dt_s,
+        "s_star": traj.s_star,
+        "has_secondary": traj.has_secondary,
+        "interrupted": traj.interrupted,
+        "band_rho": traj.band_rho,
+        "joints": None
+        if joints is None
+        else {
+            "names": list(joints.names),
+            "q_min_rad": joints.q_min_rad,
+            "q_max_rad": joints.q_max_rad,
+            "qdot_max_rad_s": joints.qdot_max_rad_s,
+        },
+        "extra_metrics": sorted(traj.extra_metrics),
+    }
+
+
+class RunFolderError(VsredundError):
+    """A folder given as a saved run is not one (or not one this version can read): the message says why."""
+
+
+def read_run(out_dir: Path) -> tuple[dict[str, Any], dict[str, Any], Trajectory]:
+    """(metrics, provenance, trajectory) of a run folder written by ``vsredund run NAME --out DIR`` or
+    :meth:`vsredund.Result.write`: the metrics and the trajectory's outcome (converged, stop reason, events)
+    from metrics.json, its rows from trajectory.csv."""
+    json_path, csv_path = out_dir / METRICS_FILE, out_dir / TRAJECTORY_FILE
+    for path in (json_path, csv_path):
+        if not path.is_file():
+            raise RunFolderError(
+                f"{out_dir}: not a run folder, it has no {path.name} (`vsredund run NAME --out {out_dir}` writes one)"
+            )
+    try:
+        metrics = json.loads(json_path.read_text(encoding="utf-8"))
+    except (OSError, ValueError) as exc:
+        raise RunFolderError(f"{json_path}: cannot read it as JSON ({exc})") from None
+    if not isinstance(metrics, dict) or TRAJECTORY_INFO_KEY not in metrics:
+        raise RunFolderError(
+            f"{json_path}: no {TRAJECTORY_INFO_KEY!r} key (written by an earlier vsredund): run it again with "
+            f"`vsredund run NAME --out {out_dir}`"
+        )
+    info, prov = metrics.pop(TRAJECTORY_INFO_KEY), metrics.pop(PROVENANCE_KEY, {})
+    try:
+        columns, data = read_trajectory_csv(csv_path)
+    except ValueError as exc:
+        raise RunFolderError(f"{csv_path}: not a trajectory table ({exc})") from None
+    try:
+        joints = info["joints"]
+        traj = Trajectory(
+            columns=columns,
+            data=data,
+            dt_s=info["dt_s"],
+            s_star=np.array(info["s_star"], dtype=np.float64),
+            has_secondary=info["has_secondary"],
+            converged=metrics["converged"],
+            stop_reason=metrics["stop_reason"],
+            events=list(metrics["events"]),
+            joints=None
+            if joints is None
+            else JointInfo(
+                tuple(joints["names"]),
+                np.array(joints["q_min_rad"], dtype=np.float64),
+                np.array(joints["q_max_rad"], dtype=np.float64),
+                np.array(joints["qdot_max_rad_s"], dtype=np.float64),
+            ),
+            band_rho=info["band_rho"],
+            extra_metrics={key: metrics[key] for key in info["extra_metrics"]},
+            interrupted=info["interrupted"],
+        )
+    except (KeyError, TypeError, ValueError) as exc:  # a hand-edited or truncated file
+        raise RunFolderError(f"{json_path}: not as vsredund writes it ({type(exc).__name__}: {exc})") from None
+    return metrics, prov, traj
 
 
 def _json_default(value: object) -> object:
@@ -101,8 +201,8 @@ def _json_default(value: object) -> object:
 
 
 def read_trajectory_csv(path: Path) -> tuple[list[str], np.ndarray]:
-    """The columns and data of a trajectory.csv (for tests and comparisons). A file of vsredund 0.1.0 is read
-    under today's column names, with a FutureWarning (until the next release)."""
+    """The columns and data of a trajectory.csv, every number as the run produced it (written with repr). A
+    file of vsredund 0.1.0 is read under today's column names, with a FutureWarning (until the next release)."""
     with path.open(encoding="utf-8") as f:
         header = f.readline().strip().split(",")
         has_rows = bool(f.readline().strip())
