@@ -27,7 +27,19 @@ from vsredund.plant import Applied, Measurement, Plant, PlantInfo
 from vsredund.trajectory import RowSink, Trajectory, TrajectoryRecorder, column_names
 from vsredund.vision.tasks import FeatureTask
 
-__all__ = ["Controller", "Iteration", "Outcome", "ServoLoop", "ServoObserver", "Stopped"]
+__all__ = [
+    "Controller",
+    "Iteration",
+    "Outcome",
+    "ServoLoop",
+    "ServoObserver",
+    "Stopped",
+    "at_iteration",
+    "diverged_reason",
+    "fallback_event",
+    "non_finite_reason",
+    "stopped_event",
+]
 
 
 class Controller(Protocol):
@@ -123,7 +135,7 @@ class ServoLoop:
         try:
             m = plant.measure()
         except ServoStop as stop:
-            return Stopped(k, f"{stop.reason} at iteration {k}")
+            return Stopped(k, at_iteration(stop.reason, k))
         L = self.task.compute_jacobian(m)
         J = L if m.J_cam is None else L @ m.J_cam
         e = self.task.compute_error(m)
@@ -144,33 +156,41 @@ class ServoLoop:
         # finite ‖v‖², ‖ω‖² imply a finite q̇ (a non-finite q̇_i makes the twist non-finite through J_cam, inf·0
         # being NaN): the component-wise test runs only when a square is not finite (NaN, inf or overflow)
         if not (math.isfinite(v2) and math.isfinite(w2)) and not np.isfinite(step.qdot).all():
-            reason = f"non-finite command at iteration {k}"
+            reason = non_finite_reason(k)
         elif (
             v2 > self._v2_bound
             or w2 > self._w2_bound
             or (m.J_cam is not None and float(np.abs(step.qdot).max()) > self.max_command_joint_speed_rad_s)
         ):
-            reason = self._runaway_reason(k, twist, step, m, J)
+            reason = self.runaway_reason(k, twist, step.qdot, step.gain, m.Z, J)
         elif step.error_norm < self.tolerance:
             twists = _twists(twist, step, m.J_cam, 1.0)
             return Iteration(k, time_s, m, e, step, Outcome.CONVERGED, twists, None)
         elif step.error_norm > self._divergence_bound:
-            reason = f"diverged at iteration {k} (‖e‖ = {step.error_norm:.3g})"
+            reason = diverged_reason(k, step.error_norm)
         else:
             try:
                 applied = plant.apply(step.qdot, self.dt_s)
             except ServoStop as stop:
-                reason = f"{stop.reason} at iteration {k}"
+                reason = at_iteration(stop.reason, k)
             else:
                 twists = _twists(applied.twist_cam, step, m.J_cam, applied.scale)
                 return Iteration(k, time_s, m, e, step, Outcome.CONTINUE, twists, applied)
         return Iteration(k, time_s, m, e, step, Outcome.STOPPED, None, None, reason)
 
-    def _runaway_reason(
-        self, k: int, twist: NDArray[np.float64], step: ControlStep, m: Measurement, J: NDArray[np.float64]
+    def runaway_reason(
+        self,
+        k: int,
+        twist: NDArray[np.float64],
+        qdot: NDArray[np.float64],
+        gain: float,
+        Z: NDArray[np.float64],
+        J: NDArray[np.float64],
     ) -> str:
-        """Which bound the command of iteration k broke, by how much, and the likely cause (computed only on
-        the stop, so the guard itself costs two dot products per iteration)."""
+        """Which bound the command of iteration k broke (camera twist (m/s, rad/s), q̇ [rad/s]), by how much,
+        and the likely cause from the gain λ [1/s], the depths Z [m] and the task Jacobian J of the iteration.
+        Computed only on the stop, so the guard itself costs two dot products per iteration; the compiled
+        engine asks it too, so both engines word the stop alike."""
         # hypot does not overflow where the squares do: a speed of 1e200 m/s is named as such, not as inf
         vx, vy, vz, wx, wy, wz = twist.tolist()
         v_mps, w_rad_s = math.hypot(vx, vy, vz), math.hypot(wx, wy, wz)
@@ -181,23 +201,23 @@ class ServoLoop:
                 f"‖ω‖ = {np.degrees(w_rad_s):.3g} deg/s > {np.degrees(self.max_command_angular_speed_rad_s):.4g} deg/s"
             )
         else:
-            i = int(np.argmax(np.abs(step.qdot)))
-            what = f"|q̇_{i + 1}| = {abs(step.qdot[i]):.3g} rad/s > {self.max_command_joint_speed_rad_s:g} rad/s"
-        return f"runaway command at iteration {k}: {what} (likely cause: {self._likely_cause(step, m, J)})"
+            i = int(np.argmax(np.abs(qdot)))
+            what = f"|q̇_{i + 1}| = {abs(qdot[i]):.3g} rad/s > {self.max_command_joint_speed_rad_s:g} rad/s"
+        return f"runaway command at iteration {k}: {what} (likely cause: {self._likely_cause(gain, Z, J)})"
 
-    def _likely_cause(self, step: ControlStep, m: Measurement, J: NDArray[np.float64]) -> str:
+    def _likely_cause(self, gain: float, Z: NDArray[np.float64], J: NDArray[np.float64]) -> str:
         # L_s has 1/Z terms and s = X/Z: a depth near (or behind) the camera plane, now or at the goal, makes
         # the features and the command explode
-        z_min_m = float(np.min(m.Z))
+        z_min_m = float(np.min(Z))
         if z_min_m < _DEGENERATE_DEPTH_M:
             return f"a degenerate depth: Z = {z_min_m:.3g} m, the target on or behind the camera plane"
         z_star = self.goal_depths_m
         if z_star is not None and float(np.min(z_star)) < _DEGENERATE_DEPTH_M:
             return f"a degenerate goal depth: Z* = {float(np.min(z_star)):.3g} m, the goal pose almost on the camera"
-        gain_dt = step.gain * self.dt_s
+        gain_dt = gain * self.dt_s
         if gain_dt >= 1.0:  # the discrete loop e_k+1 ≈ (1 − λ·dt) e_k overshoots once λ·dt ≥ 1
             return (
-                f"gain too high: lambda = {step.gain:.3g} 1/s with dt = {self.dt_s:g} s gives lambda·dt = "
+                f"gain too high: lambda = {gain:.3g} 1/s with dt = {self.dt_s:g} s gives lambda·dt = "
                 f"{gain_dt:.3g} >= 1 (lower [controller] gain or dt)"
             )
         sigma = np.linalg.svd(J, compute_uv=False)
@@ -253,16 +273,13 @@ class ServoLoop:
             self.plant.halt()  # zero velocity to the servos: a safe stop must not leave the last command
         events: list[str] = []
         if fallback_count:
-            events.append(
-                f"norm operator singular (e = 0 or e in Ker(J^T)) at {fallback_count} iteration(s), "
-                f"first at {fallback_first}: classical law/projector used there"
-            )
+            events.append(fallback_event(fallback_count, fallback_first))
         report = self.plant.report()
         events.extend(report.events)
         if interrupted:
             events.append(f"interrupted: {stop_reason} ({rec.rows} iterations recorded)")
         elif stop_reason is not None:
-            events.append(f"stopped: {stop_reason}")
+            events.append(stopped_event(stop_reason))
         data = rec.finish()
         traj = Trajectory(
             columns=rec.columns,
@@ -283,6 +300,32 @@ class ServoLoop:
         for observer in self.observers:
             observer.on_finish(traj)
         return traj
+
+
+# How the loop words its stops and events: functions, so that the compiled engine words them alike.
+def at_iteration(reason: str, k: int) -> str:
+    """A stop the plant raised (ServoStop), at iteration k."""
+    return f"{reason} at iteration {k}"
+
+
+def non_finite_reason(k: int) -> str:
+    return f"non-finite command at iteration {k}"
+
+
+def diverged_reason(k: int, error_norm: float) -> str:
+    return f"diverged at iteration {k} (‖e‖ = {error_norm:.3g})"
+
+
+def fallback_event(count: int, first: int) -> str:
+    """The event of a run whose norm law / operator was singular at `count` iterations, the first at `first`."""
+    return (
+        f"norm operator singular (e = 0 or e in Ker(J^T)) at {count} iteration(s), "
+        f"first at {first}: classical law/projector used there"
+    )
+
+
+def stopped_event(reason: str) -> str:
+    return f"stopped: {reason}"
 
 
 _DEGENERATE_DEPTH_M = 0.01  # a point closer than 1 cm to the camera plane: no bundled scenario comes near

@@ -26,9 +26,10 @@ def sigmoid(error_norm: float, e0: float, e1: float) -> float:
     return 1.0 / (1.0 + math.exp(-12.0 * (error_norm - e0) / (e1 - e0) + 6.0))
 
 
-# λ(e0) and λ(e1) of eq 26 do not depend on e0, e1: the argument is +6 and −6 there.
-_SIGMOID_AT_E0 = 1.0 / (1.0 + math.exp(6.0))
-_SIGMOID_AT_E1 = 1.0 / (1.0 + math.exp(-6.0))
+# λ(e0) and λ(e1) of eq 26 do not depend on e0, e1: the argument is +6 and −6 there (the compiled kernel
+# imports them).
+SIGMOID_AT_E0 = 1.0 / (1.0 + math.exp(6.0))
+SIGMOID_AT_E1 = 1.0 / (1.0 + math.exp(-6.0))
 
 
 def switch_weight(error_norm: float, e0: float, e1: float, switch: Switch = Switch.PAPER) -> float:
@@ -43,7 +44,7 @@ def switch_weight(error_norm: float, e0: float, e1: float, switch: Switch = Swit
         return 1.0
     if error_norm < e0:
         return 0.0
-    return (sigmoid(error_norm, e0, e1) - _SIGMOID_AT_E0) / (_SIGMOID_AT_E1 - _SIGMOID_AT_E0)
+    return (sigmoid(error_norm, e0, e1) - SIGMOID_AT_E0) / (SIGMOID_AT_E1 - SIGMOID_AT_E0)
 
 
 def visp_switch_weight(error_norm: float, e0: float = VISP_E0, e1: float = VISP_E1) -> float:

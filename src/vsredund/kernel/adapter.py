@@ -1,12 +1,16 @@
-"""Plain arrays and config values in, the compiled free-camera run out, as a :class:`Trajectory` equal to the
-one :class:`vsredund.servo.ServoLoop` gives (same columns, outcome, stop reason and events).
+"""The compiled engine lowers what the one assembly built: :func:`lower` reads a :class:`ServoLoop` (as
+:func:`vsredund.build.build_loop` makes it) into plain values, refusing anything the kernel does not
+implement, and :func:`run_free_camera_compiled` runs them, giving the :class:`Trajectory` the numpy loop gives
+(same columns, outcome, stop reason and events, the stops worded by :mod:`vsredund.servo` itself).
 
-Without numba the same call runs the numpy reference (ServoLoop on a FreeCamera) after a one-line notice on
-stderr, so `--engine compiled` never fails for want of a compiler.
+Without numba the same call runs the numpy reference (the ServoLoop of the same values) after a one-line
+notice on stderr, so `--engine compiled` never fails for want of a compiler.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -14,10 +18,23 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from vsredund.config import ControllerConfig, GainSchedule, Law, Projector, Switch
+from vsredund.control.controller import RedundancyController
+from vsredund.control.secondary import ConstantTwist
+from vsredund.errors import ServoStop
 from vsredund.kernel import codes, loop
 from vsredund.kernel.jit import NUMBA_AVAILABLE, warn_fallback
+from vsredund.servo import (
+    ServoLoop,
+    at_iteration,
+    diverged_reason,
+    fallback_event,
+    non_finite_reason,
+    stopped_event,
+)
+from vsredund.sim.free_camera import FreeCamera
 from vsredund.trajectory import CONTROL_SCALARS, Trajectory, column_names
 from vsredund.vision.features import DepthMode
+from vsredund.vision.tasks import PointFeatureTask
 
 if TYPE_CHECKING:
     from vsredund.config import Scenario
@@ -38,11 +55,13 @@ _DEPTH = {
     DepthMode.DESIRED: codes.DEPTH_DESIRED,
     DepthMode.MEAN: codes.DEPTH_MEAN,
 }
+_SWITCH = {Switch.PAPER: codes.SWITCH_PAPER, Switch.VISP: codes.SWITCH_VISP}
 
 
 @dataclass(frozen=True)
 class FreeCameraRun:
-    """The free-camera problem as plain values: what both engines need, nothing of the scenario file."""
+    """The free-camera problem as plain values: every setting of the built loop that acts on a free-camera run
+    (:func:`lower` reads them, :func:`numpy_loop` builds the loop back from them)."""
 
     T_cam_target: NDArray[np.float64]  # 4×4 start pose of the target in the camera frame
     corners_target: NDArray[np.float64]  # N×3 target points in the target frame (m)
@@ -54,14 +73,110 @@ class FreeCameraRun:
     gain: float = 0.5  # λ or λ0 [1/s]
     e0: float = 0.1
     e1: float = 0.3
+    switch: Switch = Switch.PAPER
     depth_mode: DepthMode = DepthMode.CURRENT
     g: NDArray[np.float64] | None = None  # constant secondary twist (m/s, rad/s), None: no secondary task
-    max_linear_speed: float | None = None  # m/s
-    max_angular_speed_rad: float | None = None  # rad/s
+    max_linear_speed: float | None = None  # saturation of ‖v‖ [m/s] (plant), None: none
+    max_angular_speed_rad: float | None = None  # saturation of ‖ω‖ [rad/s] (plant), None: none
+    # runaway guard (ServoLoop): a command beyond these stops the run (inf: no guard)
+    max_command_linear_speed_mps: float = math.inf
+    max_command_angular_speed_rad_s: float = math.inf
+    goal_depths_m: NDArray[np.float64] | None = None  # Z* for the runaway guard's diagnosis (ServoLoop)
     dt_s: float = 0.04
     max_iterations: int = 1500
     tolerance: float = 1e-4
     divergence_factor: float = 50.0
+
+
+# How each field of ServoLoop reaches the kernel. A field missing here makes lower() refuse every loop, so a
+# setting added to the loop cannot be skipped silently by the compiled engine (tests/kernel/test_parity.py).
+_COPIED = (
+    "dt_s",
+    "max_iterations",
+    "tolerance",
+    "divergence_factor",
+    "goal_depths_m",
+    "max_command_linear_speed_mps",
+    "max_command_angular_speed_rad_s",
+)
+_LOWERED_PARTS = ("plant", "controller", "task")  # read below, each of a type the kernel implements
+_MUST_BE_EMPTY = {  # what the kernel refuses when set, and why
+    "observers": "observers watch the numpy loop's iterations",
+    "band_rho": "the joint-limit band is an arm's",
+    "extra_metrics": "run-level facts of a build come from arm plants",
+    "row_sink": "a compiled run is not streamed (its rows are written after the run)",
+}
+# max_command_joint_speed_rad_s: ServoLoop.step tests it on q̇ only where the plant has joints (J_cam), never
+# on the free camera, which has none
+_IRRELEVANT = ("max_command_joint_speed_rad_s",)
+
+
+def lower(built: ServoLoop) -> FreeCameraRun:
+    """The built loop's settings as plain values; ValueError naming what the kernel does not implement."""
+    for f in dataclasses.fields(built):
+        name = f.name
+        if name not in (*_COPIED, *_LOWERED_PARTS, *_IRRELEVANT, *_MUST_BE_EMPTY):
+            raise ValueError(f"ServoLoop.{name} is not lowered to the compiled kernel")
+        if name in _MUST_BE_EMPTY and getattr(built, name):
+            raise ValueError(f"ServoLoop.{name} is set: {_MUST_BE_EMPTY[name]}")
+    plant, controller, task = built.plant, built.controller, built.task
+    for part, kind in ((plant, FreeCamera), (controller, RedundancyController), (task, PointFeatureTask)):
+        if type(part) is not kind:
+            raise ValueError(f"the kernel implements {kind.__name__}, not {type(part).__name__}")
+    assert isinstance(plant, FreeCamera) and isinstance(controller, RedundancyController)
+    assert isinstance(task, PointFeatureTask)
+    twists = [t for t in controller.tasks if type(t) is ConstantTwist]
+    if len(twists) != len(controller.tasks) or len(twists) > 1:
+        raise ValueError(f"the kernel implements one constant-twist secondary task, not {list(controller.tasks)!r}")
+    g = twists[0].twist_cam if twists else None
+    cfg = controller.config
+    return FreeCameraRun(
+        T_cam_target=plant.T_cam_target,
+        corners_target=plant.corners_target,
+        s_star=task.s_star,
+        Z_star=task.Z_star,
+        law=cfg.law,
+        projector=cfg.projector,
+        gain_schedule=cfg.gain_schedule,
+        gain=cfg.gain,
+        e0=cfg.e0,
+        e1=cfg.e1,
+        switch=cfg.switch,
+        depth_mode=task.depth_mode,
+        g=g,
+        max_linear_speed=plant.max_linear_speed,
+        max_angular_speed_rad=plant.max_angular_speed_rad,
+        **{name: getattr(built, name) for name in _COPIED},
+    )
+
+
+def numpy_loop(run: FreeCameraRun) -> ServoLoop:
+    """The numpy loop of `run`: every value of `run` where :func:`lower` read it (lower(numpy_loop(run)) is run)."""
+    config = ControllerConfig(
+        law=run.law,
+        projector=run.projector,
+        gain=run.gain,
+        gain_schedule=run.gain_schedule,
+        e0=run.e0,
+        e1=run.e1,
+        switch=run.switch,
+    )
+    tasks = [] if run.g is None else [ConstantTwist(run.g)]
+    return ServoLoop(
+        plant=FreeCamera(run.T_cam_target, run.corners_target, run.max_linear_speed, run.max_angular_speed_rad),
+        controller=RedundancyController(config, tasks, check_inputs=False),
+        task=PointFeatureTask(run.s_star, run.Z_star, run.depth_mode),
+        **{name: getattr(run, name) for name in _COPIED},
+    )
+
+
+def run_free_camera_numpy(run: FreeCameraRun) -> Trajectory:
+    """The same run through the numpy reference: ServoLoop on a FreeCamera."""
+    return numpy_loop(run).run()
+
+
+def _bound(speed: float | None) -> float:
+    return math.inf if speed is None else float(speed)
 
 
 def run_free_camera_compiled(run: FreeCameraRun) -> Trajectory:
@@ -72,7 +187,7 @@ def run_free_camera_compiled(run: FreeCameraRun) -> Trajectory:
     n_points = run.corners_target.shape[0]
     columns = column_names(2 * n_points, None)
     data = np.zeros((run.max_iterations, len(columns)))
-    Z_last = np.zeros(n_points)
+    T_last, L_last, qdot_last = np.empty((4, 4)), np.empty((2 * n_points, 6)), np.empty(6)
     has_g = run.g is not None
     rows, outcome, fallback_count, fallback_first = loop.free_camera_loop(
         np.ascontiguousarray(run.T_cam_target),
@@ -86,35 +201,28 @@ def run_free_camera_compiled(run: FreeCameraRun) -> Trajectory:
         float(run.gain),
         float(run.e0),
         float(run.e1),
+        _SWITCH[run.switch],
         run.g if run.g is not None else np.zeros(6),
         has_g,
-        -1.0 if run.max_linear_speed is None else float(run.max_linear_speed),
-        -1.0 if run.max_angular_speed_rad is None else float(run.max_angular_speed_rad),
+        _bound(run.max_linear_speed),
+        _bound(run.max_angular_speed_rad),
+        # squared as ServoLoop.__post_init__ squares them, compared with ‖v‖², ‖ω‖² as ServoLoop.step does
+        float(run.max_command_linear_speed_mps) ** 2,
+        float(run.max_command_angular_speed_rad_s) ** 2,
         float(run.dt_s),
         int(run.max_iterations),
         float(run.tolerance),
         float(run.divergence_factor),
         data,
-        Z_last,
+        T_last,
+        L_last,
+        qdot_last,
     )
-    stop_reason = None
-    if outcome == codes.TARGET_LOST:
-        # the message of sim/free_camera.FreeCamera.measure and vision/features.project_points
-        stop_reason = (
-            f"target lost (target point behind or on the camera plane (depths {Z_last} m)) at iteration {rows}"
-        )
-    elif outcome == codes.NON_FINITE:
-        stop_reason = f"non-finite command at iteration {rows - 1}"
-    elif outcome == codes.DIVERGED:
-        stop_reason = f"diverged at iteration {rows - 1} (‖e‖ = {data[rows - 1, 2]:.3g})"
-    events = []
-    if fallback_count:  # the wording of servo.ServoLoop.run
-        events.append(
-            f"norm operator singular (e = 0 or e in Ker(J^T)) at {fallback_count} iteration(s), "
-            f"first at {fallback_first}: classical law/projector used there"
-        )
+    last_row = dict(zip(columns, data[max(rows - 1, 0)].tolist(), strict=True))  # zeros when no row was written
+    stop_reason = _stop_reason(run, outcome, rows, last_row, T_last, L_last, qdot_last)
+    events = [] if not fallback_count else [fallback_event(fallback_count, fallback_first)]
     if stop_reason is not None:
-        events.append(f"stopped: {stop_reason}")
+        events.append(stopped_event(stop_reason))
     return Trajectory(
         columns=columns,
         data=data[:rows].copy(),
@@ -125,6 +233,34 @@ def run_free_camera_compiled(run: FreeCameraRun) -> Trajectory:
         stop_reason=stop_reason,
         events=events,
     )
+
+
+def _stop_reason(
+    run: FreeCameraRun,
+    outcome: int,
+    rows: int,
+    last_row: dict[str, float],
+    T_last: NDArray[np.float64],
+    L_last: NDArray[np.float64],
+    qdot_last: NDArray[np.float64],
+) -> str | None:
+    """The kernel's stop in the numpy loop's words: its plant, its guard and servo.py's messages."""
+    if outcome in (codes.CONVERGED, codes.RAN_OUT):
+        return None
+    plant = FreeCamera(T_last, run.corners_target)
+    if outcome == codes.TARGET_LOST:  # no row for iteration `rows`: the measurement itself failed
+        try:
+            plant.measure()
+        except ServoStop as stop:
+            return at_iteration(stop.reason, rows)
+        raise AssertionError(f"the kernel lost the target at iteration {rows}, the free camera does not")
+    k = rows - 1
+    if outcome == codes.NON_FINITE:
+        return non_finite_reason(k)
+    if outcome == codes.DIVERGED:
+        return diverged_reason(k, last_row["error_norm"])
+    Z = plant.measure().Z  # the depths of iteration k, as the numpy loop measured them
+    return numpy_loop(run).runaway_reason(k, qdot_last, qdot_last, last_row["gain"], Z, L_last)
 
 
 def load_compiled() -> None:
@@ -140,30 +276,6 @@ def load_compiled() -> None:
     run_free_camera_compiled(FreeCameraRun(T_cam_target, corners, s_star, Z_star, max_iterations=1))
 
 
-def run_free_camera_numpy(run: FreeCameraRun) -> Trajectory:
-    """The same run through the numpy reference: ServoLoop on a FreeCamera."""
-    from vsredund.control.controller import RedundancyController
-    from vsredund.control.secondary import ConstantTwist
-    from vsredund.servo import ServoLoop
-    from vsredund.sim.free_camera import FreeCamera
-    from vsredund.vision.tasks import PointFeatureTask
-
-    config = ControllerConfig(
-        law=run.law, projector=run.projector, gain=run.gain, gain_schedule=run.gain_schedule, e0=run.e0, e1=run.e1
-    )
-    tasks = [] if run.g is None else [ConstantTwist(run.g)]
-    plant = FreeCamera(run.T_cam_target, run.corners_target, run.max_linear_speed, run.max_angular_speed_rad)
-    return ServoLoop(
-        plant=plant,
-        controller=RedundancyController(config, tasks),
-        task=PointFeatureTask(run.s_star, run.Z_star, run.depth_mode),
-        dt_s=run.dt_s,
-        max_iterations=run.max_iterations,
-        tolerance=run.tolerance,
-        divergence_factor=run.divergence_factor,
-    ).run()
-
-
 def compiled_control_law(
     e: ArrayLike,
     J: ArrayLike,
@@ -174,6 +286,7 @@ def compiled_control_law(
     gain: float = 0.5,
     e0: float = 0.1,
     e1: float = 0.3,
+    switch: Switch | str = Switch.PAPER,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], dict[str, float]]:
     """The compiled redundancy law for an arm: (q̇, q̇_main, P·g, scalars) for e (k), J (k×n), g (n or None).
 
@@ -202,6 +315,7 @@ def compiled_control_law(
         float(gain),
         float(e0),
         float(e1),
+        _SWITCH[Switch(switch)],
         np.empty((k, n)),
         np.empty((n, n)),
         qdot_main,
@@ -212,46 +326,23 @@ def compiled_control_law(
 
 
 def unsupported(scenario: Scenario) -> str | None:
-    """Why the compiled kernel cannot run `scenario` (None: it can): what the kernel does not implement."""
+    """Why the compiled kernel cannot run `scenario` (None: it can), from the scenario alone: what it does not
+    implement. Every key of the schema is either honoured by :func:`lower` or refused here
+    (tests/kernel/test_schema_coverage.py)."""
     ctrl = scenario.controller
     if scenario.plant.is_arm:
         return f"it runs free-camera scenarios, not {scenario.plant.value!r}"
-    if ctrl.switch is not Switch.PAPER:
-        return f"[controller] switch = {ctrl.switch.value!r} is not compiled"
     if ctrl.custom is not None or ctrl.feature_task is not None or scenario.secondary.tasks:
         return "plug-ins (your own controller, feature task or secondary tasks) run on the numpy reference"
     return None
 
 
 def free_camera_run(scenario: Scenario) -> FreeCameraRun:
-    """The scenario's free-camera problem as plain values (the one place that reads the Scenario object)."""
-    from vsredund.build import depth_mode
-    from vsredund.spatial import pose_from_vector
-    from vsredund.vision.features import project_points, square_corners
+    """The scenario's free-camera problem as plain values: the loop :func:`vsredund.build.build_loop` builds
+    (the one assembly), lowered. ValueError when the kernel cannot run it (:func:`unsupported`)."""
+    from vsredund.build import build_loop
 
     reason = unsupported(scenario)
     if reason is not None:
         raise ValueError(f"{scenario.label}: the compiled kernel cannot run this scenario: {reason}")
-    corners = square_corners(scenario.target.side_m)
-    s_star, Z_star = project_points(pose_from_vector(np.array(scenario.camera.goal)), corners)
-    twist = scenario.secondary.twist_cam
-    cfg = scenario.controller
-    return FreeCameraRun(
-        T_cam_target=pose_from_vector(np.array(scenario.camera.start)),
-        corners_target=corners,
-        s_star=s_star,
-        Z_star=Z_star,
-        law=cfg.law,
-        projector=cfg.projector,
-        gain_schedule=cfg.gain_schedule,
-        gain=cfg.gain,
-        e0=cfg.e0,
-        e1=cfg.e1,
-        depth_mode=depth_mode(scenario),
-        g=None if twist is None else np.array(twist),
-        max_linear_speed=scenario.max_linear_speed,
-        max_angular_speed_rad=scenario.max_angular_speed_rad,
-        dt_s=scenario.dt_s,
-        max_iterations=scenario.max_iterations,
-        tolerance=scenario.tolerance,
-    )
+    return lower(build_loop(scenario))

@@ -11,28 +11,40 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from vsredund.kernel.codes import GAIN_CONSTANT, GAIN_ERROR_NORM
+from vsredund.control.switching import SIGMOID_AT_E0, SIGMOID_AT_E1, adaptive_gain_factor
+from vsredund.control.switching import sigmoid as _sigmoid
+from vsredund.kernel.codes import GAIN_CONSTANT, GAIN_ERROR_NORM, SWITCH_VISP
 from vsredund.kernel.jit import njit
 
-# Same constants as the reference (control/linalg.py, control/projectors.py, vision/features.py, spatial.py)
-PINV_RCOND = 1e-6
-KERNEL_RTOL = 1e-8
-MIN_DEPTH_M = 1e-6
-_SIGMOID_AT_E0 = 1.0 / (1.0 + math.exp(6.0))
-_SIGMOID_AT_E1 = 1.0 / (1.0 + math.exp(-6.0))
+__all__ = [
+    "beta",
+    "exp_se3_into",
+    "interaction_rows",
+    "scheduled_gain",
+    "sigmoid",
+    "svd_jacobi",
+    "switch_weight",
+]
+
+# The reference's own constants and sigmoid, imported: numba reads module globals as compile-time constants,
+# and jit.SOURCES_HASH recompiles the kernel when a module defining them changes.
+sigmoid = njit(_sigmoid)  # eq 26, compiled from control/switching.py: one copy of the formula
+beta = njit(adaptive_gain_factor)  # eq 30, likewise
 _JACOBI_TOL = 1e-15  # columns count as orthogonal once |aᵀb| ≤ tol·‖a‖‖b‖ (one-sided Jacobi)
 _JACOBI_SWEEPS = 60  # far more than the 6–10 sweeps an 8×7 matrix needs
 
 
 @njit
-def switch_weight(error_norm: float, e0: float, e1: float) -> float:
-    """λ̄(‖e‖) of eq 25 with the sigmoid of eq 26 rescaled to exactly 0 at e0 and 1 at e1."""
+def switch_weight(error_norm: float, e0: float, e1: float, switch: int) -> float:
+    """λ̄(‖e‖) of eq 25 as control/switching.switch_weight: 0 below e0, 1 above e1, the sigmoid of eq 26
+    between, rescaled to exactly 0 at e0 and 1 at e1 (paper) or as is (ViSP 3.5)."""
     if error_norm > e1:
         return 1.0
     if error_norm < e0:
         return 0.0
-    sig = 1.0 / (1.0 + math.exp(-12.0 * (error_norm - e0) / (e1 - e0) + 6.0))
-    return (sig - _SIGMOID_AT_E0) / (_SIGMOID_AT_E1 - _SIGMOID_AT_E0)
+    if switch == SWITCH_VISP:
+        return sigmoid(error_norm, e0, e1)
+    return (sigmoid(error_norm, e0, e1) - SIGMOID_AT_E0) / (SIGMOID_AT_E1 - SIGMOID_AT_E0)
 
 
 @njit
@@ -42,7 +54,7 @@ def scheduled_gain(schedule: int, gain0: float, error_norm: float, weight: float
         return gain0
     if schedule == GAIN_ERROR_NORM:
         return gain0 * error_norm
-    return gain0 * (1.0 - weight + error_norm * weight)
+    return gain0 * beta(error_norm, weight)
 
 
 @njit

@@ -14,10 +14,9 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
+from vsredund.control.linalg import PINV_RCOND
+from vsredund.control.projectors import KERNEL_RTOL
 from vsredund.kernel.blocks import (
-    KERNEL_RTOL,
-    MIN_DEPTH_M,
-    PINV_RCOND,
     exp_se3_into,
     interaction_rows,
     scheduled_gain,
@@ -35,9 +34,11 @@ from vsredund.kernel.codes import (
     PROJ_CLASSIC,
     PROJ_NORM,
     RAN_OUT,
+    RUNAWAY,
     TARGET_LOST,
 )
 from vsredund.kernel.jit import njit
+from vsredund.vision.features import MIN_DEPTH_M
 
 N_SCALARS = 12  # iteration … saturation_scale, then twist, main, sec (6 each), e, s: column_names(k, None)
 C_SAT, C_TWIST, C_MAIN, C_SEC, C_E = 11, 12, 18, 24, 30
@@ -55,6 +56,7 @@ def control_law(
     gain0: float,
     e0: float,
     e1: float,
+    switch: int,
     work_A: NDArray[np.float64],
     work_V: NDArray[np.float64],
     out_qdot_main: NDArray[np.float64],
@@ -73,7 +75,7 @@ def control_law(
     for i in range(k):
         ee += e[i] * e[i]
     error_norm = math.sqrt(ee)
-    weight = switch_weight(error_norm, e0, e1)
+    weight = switch_weight(error_norm, e0, e1, switch)
     gain = scheduled_gain(schedule, gain0, error_norm, weight)
     law_w = 0.0 if law == LAW_CLASSIC else (1.0 if law == LAW_NORM else weight)
     proj_w = 0.0 if projector == PROJ_CLASSIC else (1.0 if projector == PROJ_NORM else weight)
@@ -183,23 +185,32 @@ def free_camera_loop(
     gain0: float,
     e0: float,
     e1: float,
+    switch: int,
     g: NDArray[np.float64],
     has_g: bool,
     max_linear_speed: float,
     max_angular_speed_rad: float,
+    max_command_v2: float,
+    max_command_w2: float,
     dt_s: float,
     max_iterations: int,
     tolerance: float,
     divergence_factor: float,
     out: NDArray[np.float64],
-    out_Z: NDArray[np.float64],
+    out_T: NDArray[np.float64],
+    out_L: NDArray[np.float64],
+    out_qdot: NDArray[np.float64],
 ) -> tuple[int, int, int, int]:
     """The whole free-camera run, servo.ServoLoop's iteration rule: measure s at the current pose, compute
-    the command, log row k; stop without applying when ‖e‖ < tolerance, on a non-finite command, or once
-    ‖e‖ > divergence_factor·max(‖e_0‖, 1e-3); otherwise saturate, move by exp(−v dt) and go on.
+    the command, log row k; stop without applying it on a non-finite command, on a runaway command
+    (‖v‖² > max_command_v2 or ‖ω‖² > max_command_w2, the squares compared as ServoLoop.step does), when
+    ‖e‖ < tolerance (converged), or once ‖e‖ > divergence_factor·max(‖e_0‖, 1e-3); otherwise saturate
+    (plant.saturation_scale), move by exp(−v dt) and go on.
 
-    Speeds ≤ 0 or inf mean "no saturation". Rows go into `out` (max_iterations × columns); `out_Z` receives
-    the depths of the last measurement. Returns (rows written, outcome code, fallback count, first fallback).
+    Speeds inf mean "no bound". Rows go into `out` (max_iterations × columns). On return `out_T` holds the
+    last pose T_cam_target, `out_L` the last interaction matrix and `out_qdot` the last command, from which
+    the adapter words the stop as the numpy loop does. Returns (rows written, outcome code, fallback count,
+    first fallback).
     """
     n_pts = corners_target.shape[0]
     kf = 2 * n_pts
@@ -237,13 +248,12 @@ def free_camera_loop(
             Y += T[1, 3]
             D += T[2, 3]
             Z[p] = D
-            out_Z[p] = D
-            if not D > MIN_DEPTH_M or not (math.isfinite(X) and math.isfinite(Y) and math.isfinite(D)):
+            if not (D > MIN_DEPTH_M and math.isfinite(X + Y + D)):  # the test of project_points
                 lost = True
             else:
                 s[2 * p] = X / D
                 s[2 * p + 1] = Y / D
-        if lost:
+        if lost:  # the plant's measure() refuses: no row
             outcome = TARGET_LOST
             break
         if depth_mode == DEPTH_DESIRED:
@@ -260,7 +270,22 @@ def free_camera_loop(
         for i in range(kf):
             e[i] = s[i] - s_star[i]
         control_law(
-            e, L, g, has_g, law, projector, schedule, gain0, e0, e1, work_A, work_V, qdot_main, qdot_sec, scalars
+            e,
+            L,
+            g,
+            has_g,
+            law,
+            projector,
+            schedule,
+            gain0,
+            e0,
+            e1,
+            switch,
+            work_A,
+            work_V,
+            qdot_main,
+            qdot_sec,
+            scalars,
         )
         error_norm = scalars[0]
         if scalars[5] != 0.0:
@@ -283,8 +308,14 @@ def free_camera_loop(
         for j in range(n):
             qdot[j] = qdot_main[j] + qdot_sec[j]
             finite = finite and math.isfinite(qdot[j])
+        v2 = qdot[0] * qdot[0] + qdot[1] * qdot[1] + qdot[2] * qdot[2]
+        w2 = qdot[3] * qdot[3] + qdot[4] * qdot[4] + qdot[5] * qdot[5]
         if not finite:
             outcome = NON_FINITE
+            row[C_SAT] = 0.0
+            break
+        if v2 > max_command_v2 or w2 > max_command_w2:
+            outcome = RUNAWAY
             row[C_SAT] = 0.0
             break
         if error_norm < tolerance:
@@ -300,14 +331,12 @@ def free_camera_loop(
             break
         # saturation (plant.saturation_scale): one factor on the whole twist, keeping its direction
         scale = 1.0
-        if max_linear_speed > 0.0:
-            speed = math.sqrt(qdot[0] * qdot[0] + qdot[1] * qdot[1] + qdot[2] * qdot[2])
-            if speed > max_linear_speed:
-                scale = max_linear_speed / speed
-        if max_angular_speed_rad > 0.0:
-            speed = math.sqrt(qdot[3] * qdot[3] + qdot[4] * qdot[4] + qdot[5] * qdot[5])
-            if speed > max_angular_speed_rad:
-                scale = min(scale, max_angular_speed_rad / speed)
+        speed = math.sqrt(v2)
+        if speed > max_linear_speed:
+            scale = max_linear_speed / speed
+        speed = math.sqrt(w2)
+        if speed > max_angular_speed_rad:
+            scale = min(scale, max_angular_speed_rad / speed)
         for j in range(n):
             twist[j] = qdot[j] * scale if scale < 1.0 else qdot[j]
             row[C_TWIST + j] = twist[j]
@@ -323,4 +352,7 @@ def free_camera_loop(
                     acc += step[i, m] * T[m, j]
                 T_new[i, j] = acc
         T[:, :] = T_new
+    out_T[:, :] = T
+    out_L[:, :] = L
+    out_qdot[:] = qdot
     return rows, outcome, fallback_count, fallback_first
