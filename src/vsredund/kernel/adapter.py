@@ -81,6 +81,9 @@ class FreeCameraRun:
     # runaway guard (ServoLoop): a command beyond these stops the run (inf: no guard)
     max_command_linear_speed_mps: float = math.inf
     max_command_angular_speed_rad_s: float = math.inf
+    # ServoLoop tests it on q̇ where the plant has joints (J_cam), never on the free camera: carried so that
+    # numpy_loop(run) is the loop build_loop made, not compiled
+    max_command_joint_speed_rad_s: float = math.inf
     goal_depths_m: NDArray[np.float64] | None = None  # Z* for the runaway guard's diagnosis (ServoLoop)
     dt_s: float = 0.04
     max_iterations: int = 1500
@@ -98,6 +101,7 @@ _COPIED = (
     "goal_depths_m",
     "max_command_linear_speed_mps",
     "max_command_angular_speed_rad_s",
+    "max_command_joint_speed_rad_s",
 )
 _LOWERED_PARTS = ("plant", "controller", "task")  # read below, each of a type the kernel implements
 _MUST_BE_EMPTY = {  # what the kernel refuses when set, and why
@@ -106,16 +110,13 @@ _MUST_BE_EMPTY = {  # what the kernel refuses when set, and why
     "extra_metrics": "run-level facts of a build come from arm plants",
     "row_sink": "a compiled run is not streamed (its rows are written after the run)",
 }
-# max_command_joint_speed_rad_s: ServoLoop.step tests it on q̇ only where the plant has joints (J_cam), never
-# on the free camera, which has none
-_IRRELEVANT = ("max_command_joint_speed_rad_s",)
 
 
 def lower(built: ServoLoop) -> FreeCameraRun:
     """The built loop's settings as plain values; ValueError naming what the kernel does not implement."""
     for f in dataclasses.fields(built):
         name = f.name
-        if name not in (*_COPIED, *_LOWERED_PARTS, *_IRRELEVANT, *_MUST_BE_EMPTY):
+        if name not in (*_COPIED, *_LOWERED_PARTS, *_MUST_BE_EMPTY):
             raise ValueError(f"ServoLoop.{name} is not lowered to the compiled kernel")
         if name in _MUST_BE_EMPTY and getattr(built, name):
             raise ValueError(f"ServoLoop.{name} is set: {_MUST_BE_EMPTY[name]}")
