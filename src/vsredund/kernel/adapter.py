@@ -329,7 +329,7 @@ def compiled_control_law(
 def unsupported(scenario: Scenario) -> str | None:
     """Why the compiled kernel cannot run `scenario` (None: it can), from the scenario alone: what it does not
     implement. Every key of the schema is either honoured by :func:`lower` or refused here
-    (tests/kernel/test_schema_coverage.py)."""
+    (tests/kernel/test_compiled_schema_coverage.py)."""
     ctrl = scenario.controller
     if scenario.plant.is_arm:
         return f"it runs free-camera scenarios, not {scenario.plant.value!r}"
