@@ -42,3 +42,28 @@ def test_readme_main_job_runs(tmp_path, monkeypatch):
     assert main(argv) == 0
     out = Path(argv[out_index])
     assert (out / "metrics.json").exists() and (out / "trajectory.csv").exists() and (out / "figure.png").exists()
+
+
+README_MAX_LINES = 250  # issue 18: what it is, a figure, the quick start, the CLI, links into the docs
+
+
+def test_the_readme_is_short_and_its_links_lead_somewhere():
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    assert len(text.splitlines()) <= README_MAX_LINES
+    links = re.findall(r"\]\(([^)#]+)(?:#[^)]*)?\)", text)
+    local = [link for link in links if "://" not in link]
+    assert any(link.startswith("docs/tutorials/") for link in local), "the README links into the tutorials"
+    for link in local:
+        assert (ROOT / link).exists(), f"README.md links to {link}, which does not exist"
+
+
+def test_the_readme_command_summary_names_real_commands():
+    from vsredund.cli import build_parser
+
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    block = re.search(r"## The command line\n\n```text\n(.*?)```", text, re.S)
+    assert block, "README.md has no command summary under '## The command line'"
+    subparsers = next(a for a in build_parser()._actions if a.dest == "command")
+    known = set(subparsers.choices)
+    named = {line.split()[1] for line in block.group(1).splitlines() if line.startswith("vsredund ")}
+    assert named <= known and known <= named | {"compare", "figure"}, (named, known)

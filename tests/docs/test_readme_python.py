@@ -1,6 +1,9 @@
 """The README's "Python API" section, run as written: its python blocks in order in one namespace, with the
 blocks that start with a file-name comment (``# my_parts.py``, ``# my-case.toml: ...``) written to files first.
-A block naming a file also sees the classes defined before it (they are prepended), as the README says."""
+A block naming a file also sees the classes defined before it (they are prepended).
+
+The README's former examples of your own parts (secondary task, feature task, controller, named in a file)
+are the tutorials of the docs site now, run by tests/docs/test_tutorials.py."""
 
 from __future__ import annotations
 
@@ -23,7 +26,7 @@ def _section(text: str, title: str) -> str:
 
 def test_the_python_api_section_runs(tmp_path, monkeypatch):
     blocks = FENCE.findall(_section(README.read_text(encoding="utf-8"), "Python API"))
-    assert len(blocks) >= 4, "the README's Python API section lost its examples"
+    assert blocks, "the README's Python API section lost its example"
     monkeypatch.chdir(tmp_path)
     monkeypatch.syspath_prepend(str(tmp_path))
     namespace: dict[str, object] = {"__name__": "readme"}
