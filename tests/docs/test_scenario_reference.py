@@ -91,6 +91,12 @@ def test_the_key_table_lists_every_key_of_every_section():
             assert f"`{f.metadata.get('key') or f.name}`" in table, f"{section.__name__}.{f.name} is not documented"
 
 
+def test_the_key_table_names_tables_as_a_file_writes_them():
+    rows = [line.split(" | ")[0].lstrip("| ") for line in markdown_table().splitlines()[2:]]
+    assert set(rows) >= {"(top level)", "[controller]", "[[obstacles]]", "[obstacle_avoidance]"}
+    assert "[obstacles]" not in rows  # an array of tables: one [[obstacles]] entry per obstacle
+
+
 @pytest.mark.slow  # a rendered UR5 run
 def test_the_arm_example_runs_as_written(tmp_path, capsys):
     """A UR5 scenario written from the page alone, relying on the defaults (target pose, rendered features,

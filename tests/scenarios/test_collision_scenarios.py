@@ -1,4 +1,4 @@
-"""The arm's own world (issue 11, item 2): README-style UR5 scenarios that drive a link or the camera below the
+"""The arm's own world (issue 11, item 2): docs-example UR5 scenarios that drive a link or the camera below the
 floor, into the target board or into the arm itself stop safely — reason naming the link, nothing applied,
 servos halted — and no bundled scenario trips the check."""
 
@@ -16,7 +16,7 @@ from vsredund.metrics import compute_metrics
 from vsredund.resources import bundled_scenario_paths
 from vsredund.robot.kinematics import ArmKinematics
 
-# The README's arm example (section "Scenario format"), analytic features so that only the geometry matters.
+# The docs' arm example (docs/reference/scenario-format.md), analytic features so that only the geometry matters.
 _README_UR5: dict[str, Any] = {
     "name": "my-ur5",
     "plant": "ur5",

@@ -29,7 +29,7 @@ def test_large_operator_with_avoidance_dodges_the_occluder_and_converges(run_sce
     traj = run_scenario("panda-occluder-large")
     m = compute_metrics(traj)
     assert m["converged"]
-    assert m["min_occlusion_margin_px"] > 0.0  # measured 10.6 px (below margin_critical = 15 px, see README)
+    assert m["min_occlusion_margin_px"] > 0.0  # measured 10.6 px (below margin_critical = 15 px, see the docs)
     assert m["secondary_active_iterations"] > 0
     # the task acts while the disc is in view and only then
     margin = traj["occlusion_margin_px"]

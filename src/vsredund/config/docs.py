@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import typing
 
 from vsredund.config.fields import Section, describe
 from vsredund.config.sections import (
@@ -49,6 +50,16 @@ SECTIONS: tuple[type[Section], ...] = (
 )
 
 
+def _array_tables() -> frozenset[str]:
+    """The tables a scenario holds as arrays of tables (``[[obstacles]]``): its ``tuple[Section, ...]`` fields."""
+    tables = set()
+    for tp in typing.get_type_hints(Scenario).values():
+        args = typing.get_args(tp)
+        if len(args) == 2 and args[1] is Ellipsis and isinstance(args[0], type) and issubclass(args[0], Section):
+            tables.add(args[0].TABLE)
+    return frozenset(tables)
+
+
 def _cell(text: str) -> str:
     return text.replace("|", "\\|") if text else "–"
 
@@ -59,8 +70,12 @@ def markdown_table() -> str:
         "| table | key | type | unit | default | range | meaning |",
         "|---|---|---|---|---|---|---|",
     ]
+    arrays = _array_tables()
     for section in SECTIONS:
-        table = f"[{section.TABLE}]" if section.TABLE else "(top level)"
+        if not section.TABLE:
+            table = "(top level)"
+        else:
+            table = f"[[{section.TABLE}]]" if section.TABLE in arrays else f"[{section.TABLE}]"
         for row in describe(section):
             cells = (table, f"`{row.key}`", row.type, row.unit, row.default, row.valid, row.doc)
             lines.append("| " + " | ".join(_cell(c) for c in cells) + " |")

@@ -3,7 +3,7 @@
 A section is a frozen dataclass whose fields are declared with :func:`setting`. Its ``__post_init__`` coerces
 and checks every field against its annotation and its declared range, so a section made in code (or by
 ``dataclasses.replace``) is checked exactly like one read from a file; the TOML loader only adds the file's
-name to the message. The same declarations generate the README's format table (:func:`describe`).
+name to the message. The same declarations generate the docs' scenario key table (:func:`describe`).
 """
 
 from __future__ import annotations
@@ -163,7 +163,7 @@ def _slots(cls: type[Section]) -> tuple[_Slot, ...]:
 
 
 def type_text(tp: Any) -> str:
-    """How a type reads in error messages and the README table."""
+    """How a type reads in error messages and the docs' key table."""
     tp, _ = strip_optional(tp)
     if isinstance(tp, type) and issubclass(tp, Enum):
         text = " | ".join(repr(m.value) for m in tp)
@@ -356,7 +356,7 @@ def _plain(value: Any) -> Any:
 
 
 class KeyDoc(NamedTuple):
-    """One documented key: what the README's format table shows."""
+    """One documented key: what the docs' key table shows."""
 
     key: str
     type: str

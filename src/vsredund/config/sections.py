@@ -58,13 +58,13 @@ MAX_IMAGE_PX = 4096
 MAX_ITERATIONS = 1_000_000
 # Default convergence thresholds on ||e|| (normalised coordinates). Analytic features are exact, so 1e-4 is
 # the paper's; rendered corners carry ~0.1 px RMS detection error, 0.1 / 208 px of focal length = 5e-4 per
-# coordinate, sqrt(8) x 5e-4 = 1.4e-3 for the eight: 2e-3 is the smallest value they reach reliably (README).
+# coordinate, sqrt(8) x 5e-4 = 1.4e-3 for the eight: 2e-3 is the smallest value they reach reliably (the docs).
 ANALYTIC_TOLERANCE = 1e-4
 RENDERED_TOLERANCE = 2e-3
 
 
 def _sci(value: float) -> str:
-    """1e-4 rather than 1e-04 or 0.0001, as the README writes tolerances."""
+    """1e-4 rather than 1e-04 or 0.0001, as the docs write tolerances."""
     return f"{value:.0e}".replace("e-0", "e-")
 
 

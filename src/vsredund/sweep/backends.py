@@ -26,7 +26,7 @@ MAX_BATCH = 32
 POOL_RESTARTS = 3  # local: a pool whose worker died is restarted this often before its runs count as errors
 DASK_RETRIES = 2  # dask: a batch whose task raised (not a run: those are recorded) is resubmitted this often
 # LP_NUM_THREADS: the software rasteriser's (llvmpipe's) threads, read when a process makes its first GL
-# context. Measured side by side (README *Rendered images*): at 640x480 with 4x MSAA, 1 or 2 threads gave the
+# context. Measured side by side (docs: *Rendered images*): at 640x480 with 4x MSAA, 1 or 2 threads gave the
 # same best iteration, alone (9.0 / 9.0 ms) and as two concurrent workers (12.2 / 9.8 ms best of 3 rounds, the
 # rounds spreading 12-21 ms either way) on this 2-core machine under a load of ~7: no measurable gain from a
 # second thread, so a worker keeps to its one core like BLAS; a single run keeps llvmpipe's default (one

@@ -7,7 +7,7 @@ vsredund.vision.camera). The default fast setting (no shadows, reflections or mu
 renders a 640×480 frame in a few ms on a software rasteriser; ``pretty=True`` turns them on, for figures.
 
 Two things make the fast wrist render cheaper without changing a pixel (measured in
-``python -m vsredund.bench``, see the README's *Rendered images*): each GL context's off-screen buffer is the
+``python -m vsredund.bench``, see the docs' *Rendered images*): each GL context's off-screen buffer is the
 size of the images it renders (not scene.xml's ``offwidth``/``offheight``: a 1280×960 buffer behind a 640×480
 image made the 4× multisample render ~1.4× slower), and the skybox — a textured cylinder around the
 camera, the most expensive thing in the frame on the software rasteriser, ~60 % of a 4×-multisampled
