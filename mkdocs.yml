@@ -45,6 +45,8 @@ plugins:
         python:
           paths: [src]
           options:
+            extensions:
+              - tools/griffe_sphinx_roles.py:SphinxRoles
             docstring_style: google
             show_source: false
             show_root_heading: true

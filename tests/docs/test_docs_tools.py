@@ -1,0 +1,32 @@
+"""The API pages' griffe extension (tools/griffe_sphinx_roles.py): Sphinx roles become code spans."""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+import griffe
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _extension():
+    spec = importlib.util.spec_from_file_location("griffe_sphinx_roles", ROOT / "tools" / "griffe_sphinx_roles.py")
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.SphinxRoles()
+
+
+def test_sphinx_roles_become_code_spans_and_the_rest_is_kept():
+    text = "Calls :func:`vsredund.run` and :class:`~vsredund.api.Result`; ``literal`` and `code` stay."
+    function = griffe.Function("f", docstring=griffe.Docstring(text))
+    _extension().on_object(obj=function)
+    assert function.docstring is not None
+    assert function.docstring.value == "Calls `vsredund.run` and `vsredund.api.Result`; ``literal`` and `code` stay."
+
+
+def test_an_object_without_a_docstring_is_left_alone():
+    function = griffe.Function("f")
+    _extension().on_object(obj=function)
+    assert function.docstring is None
