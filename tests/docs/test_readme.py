@@ -67,3 +67,9 @@ def test_the_readme_command_summary_names_real_commands():
     known = set(subparsers.choices)
     named = {line.split()[1] for line in block.group(1).splitlines() if line.startswith("vsredund ")}
     assert named <= known and known <= named | {"compare", "figure"}, (named, known)
+
+
+def test_getting_started_shows_the_readme_quick_start_verbatim():
+    readme = re.search(r"## Quick start.*?```bash\n(.*?)```", (ROOT / "README.md").read_text(encoding="utf-8"), re.S)
+    page = (ROOT / "docs" / "getting-started.md").read_text(encoding="utf-8")
+    assert readme and f"```bash\n{readme.group(1)}```" in page
