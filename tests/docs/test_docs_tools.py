@@ -30,3 +30,19 @@ def test_an_object_without_a_docstring_is_left_alone():
     function = griffe.Function("f")
     _extension().on_object(obj=function)
     assert function.docstring is None
+
+
+def test_the_cli_page_gets_every_commands_help_at_build_time():
+    spec = importlib.util.spec_from_file_location("docs_hooks", ROOT / "tools" / "docs_hooks.py")
+    assert spec is not None and spec.loader is not None
+    hooks = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(hooks)
+    page = (ROOT / "docs" / "reference" / "cli.md").read_text(encoding="utf-8")
+    assert page.count(hooks.CLI_MARKER) == 1
+    built = hooks.on_page_markdown(page, page=None, config=None, files=None)
+    from vsredund.cli import build_parser
+
+    (commands,) = [a for a in build_parser()._actions if getattr(a, "dest", None) == "command"]
+    for name in commands.choices:
+        assert f"### vsredund {name}\n\n```text\nusage: vsredund {name} " in built
+    assert "--golden DIR" in built and "--scheduler tcp://HOST:PORT" in built  # options, as argparse prints them
