@@ -1,5 +1,6 @@
 """The README's "Python API" section, run as written (tests/docs/readme_examples.py says how), and the
-behaviours it promises."""
+behaviours it promises. The README's former examples of your own parts (secondary task, feature task,
+controller, named in a file) are the tutorials of the docs site now, run by tests/docs/test_tutorials.py."""
 
 from __future__ import annotations
 
@@ -14,7 +15,7 @@ README = Path(__file__).resolve().parents[2] / "README.md"
 
 def test_the_python_api_section_runs(tmp_path, monkeypatch):
     blocks = python_api_blocks(README.read_text(encoding="utf-8"))
-    assert len(blocks) >= 4, "the README's Python API section lost its examples"
+    assert blocks, "the README's Python API section lost its example"
     monkeypatch.chdir(tmp_path)
     monkeypatch.syspath_prepend(str(tmp_path))
     run_blocks(blocks, tmp_path, {"__name__": "readme"})
