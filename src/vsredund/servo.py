@@ -37,6 +37,7 @@ __all__ = [
     "ServoLoop",
     "ServoObserver",
     "Stopped",
+    "TaskShape",
     "at_iteration",
     "diverged_reason",
     "fallback_event",
@@ -68,6 +69,7 @@ class Iteration(NamedTuple):
     time_s: float
     measurement: Measurement
     error: NDArray[np.float64]  # e = s − s*
+    features: NDArray[np.float64]  # s, the main task's features (its declared names, in order)
     step: ControlStep
     outcome: Outcome
     # camera twists (total, main, secondary; m/s, rad/s) commanded (converged) or applied (continue), the
@@ -85,11 +87,20 @@ class Stopped:
     stop_reason: str
 
 
+class TaskShape(NamedTuple):
+    """The main task's declaration, as observers get it at the start: its features' names, whether they are
+    image points, and s* (k)."""
+
+    names: tuple[str, ...]
+    image_points: bool
+    s_star: NDArray[np.float64]
+
+
 class ServoObserver(Protocol):
     """Watches a run from the edge (Rerun, progress). ``row`` is the iteration's trajectory row (columns as
     the trajectory's), valid only during the call."""
 
-    def on_start(self, info: PlantInfo, columns: Sequence[str]) -> None: ...
+    def on_start(self, info: PlantInfo, columns: Sequence[str], task: TaskShape) -> None: ...
 
     def on_iteration(self, it: Iteration, row: NDArray[np.float64]) -> None: ...
 
@@ -130,9 +141,20 @@ class ServoLoop:
         """The shapes the task declares (k features, L k×6) and the plant's n: checked at every iteration, so
         a plug-in returning anything else stops the run with its name instead of failing deep in the algebra
         (again at run(): the task or controller may have been replaced since the loop was built)."""
-        n_features = self.task.s_star.shape[0]
+        task = self.task
+        n_features = task.s_star.shape[0]
         self._e_shape, self._L_shape = (n_features,), (n_features, 6)
         self._qdot_shape = (info.n_dof,)
+        # the task's declaration; a task that declares no names is numbered, and one without compute_features
+        # is recorded as s = s* + e
+        names = tuple(getattr(task, "names", ())) or tuple(str(i) for i in range(1, n_features + 1))
+        if len(names) != n_features:
+            raise PartError(
+                f"feature task {type(task).__name__} declares {len(names)} names {names} for its "
+                f"{n_features} features (s* has {n_features})"
+            )
+        self._feature_names, self._image_points = names, bool(getattr(task, "image_points", False))
+        self._compute_features = getattr(task, "compute_features", None)
 
     def step(self, k: int) -> Iteration | Stopped:
         """One iteration: measure, compute, then apply — or stop, recording why."""
@@ -146,10 +168,11 @@ class ServoLoop:
         try:
             L = task.compute_jacobian(ctx)
             e = task.compute_error(ctx)
+            s = e + task.s_star if self._compute_features is None else self._compute_features(ctx)
         except Exception as exc:  # a user's feature task: stop with its name (the traceback goes to stderr)
             return _part_failed(k, f"feature task {type(task).__name__} raised {type(exc).__name__}: {exc}", exc)
-        if e.shape != self._e_shape or L.shape != self._L_shape:
-            return Stopped(k, at_iteration(_shapes(task, e, L, self._e_shape), k))
+        if e.shape != self._e_shape or L.shape != self._L_shape or s.shape != self._e_shape:
+            return Stopped(k, at_iteration(_shapes(task, e, L, s, self._e_shape), k))
         J = L if m.J_cam is None else L @ m.J_cam
         try:
             step = self.controller.compute(e, J, ctx)
@@ -182,7 +205,7 @@ class ServoLoop:
             reason = self.runaway_reason(k, twist, step.qdot, step.gain, m.Z, J)
         elif step.error_norm < self.tolerance:
             twists = _twists(twist, step, m.J_cam, 1.0)
-            return Iteration(k, time_s, m, e, step, Outcome.CONVERGED, twists, None)
+            return Iteration(k, time_s, m, e, s, step, Outcome.CONVERGED, twists, None)
         elif step.error_norm > self._divergence_bound:
             reason = diverged_reason(k, step.error_norm)
         else:
@@ -192,8 +215,8 @@ class ServoLoop:
                 reason = at_iteration(stop.reason, k)
             else:
                 twists = _twists(applied.twist_cam, step, m.J_cam, applied.scale)
-                return Iteration(k, time_s, m, e, step, Outcome.CONTINUE, twists, applied)
-        return Iteration(k, time_s, m, e, step, Outcome.STOPPED, None, None, reason)
+                return Iteration(k, time_s, m, e, s, step, Outcome.CONTINUE, twists, applied)
+        return Iteration(k, time_s, m, e, s, step, Outcome.STOPPED, None, None, reason)
 
     def runaway_reason(
         self,
@@ -260,8 +283,9 @@ class ServoLoop:
             n_joints = None if info.joints is None else len(info.joints.names)
             summary = RowSummary(column_names(n_features, n_joints, info.occluder), info.joints, self.band_rho)
         rec = TrajectoryRecorder(n_features, info.joints, sink=sink, summary=summary, occluder=info.occluder)
+        shape = TaskShape(self._feature_names, self._image_points, self.task.s_star)
         for observer in self.observers:
-            observer.on_start(info, rec.columns)
+            observer.on_start(info, rec.columns, shape)
         stop_reason: str | None = None
         converged = interrupted = False
         fallback_count, fallback_first = 0, -1
@@ -304,6 +328,8 @@ class ServoLoop:
             data=data,
             dt_s=self.dt_s,
             s_star=self.task.s_star,
+            feature_names=self._feature_names,
+            image_points=self._image_points,
             has_secondary=bool(self.controller.tasks),
             converged=converged,
             stop_reason=stop_reason,
@@ -357,11 +383,13 @@ def _part_failed(k: int, what: str, exc: BaseException | None) -> Stopped:
     return Stopped(k, at_iteration(what, k))
 
 
-def _shapes(task: FeatureTask, e: NDArray[np.float64], L: NDArray[np.float64], e_shape: tuple[int, ...]) -> str:
+def _shapes(
+    task: FeatureTask, e: NDArray[np.float64], L: NDArray[np.float64], s: NDArray[np.float64], e_shape: tuple[int, ...]
+) -> str:
     k = e_shape[0]
     return (
-        f"feature task {type(task).__name__} returned e of shape {e.shape} and L of shape {L.shape}, expected "
-        f"({k},) and ({k}, 6) (its s* has {k} features)"
+        f"feature task {type(task).__name__} returned s, e of shapes {s.shape}, {e.shape} and L of shape "
+        f"{L.shape}, expected ({k},), ({k},) and ({k}, 6) (its s* has {k} features)"
     )
 
 

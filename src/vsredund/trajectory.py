@@ -119,6 +119,10 @@ class Trajectory:
     # and `streamed_rows` the number of rows written. None: every row is in `data`.
     summary: RowSummary | None = None
     streamed_rows: int | None = None
+    # the main task's declaration (vsredund.vision.FeatureTask): one name per feature (the s_i / e_i columns
+    # in order), and whether the features are image points (x1, y1, x2, y2, …), the only ones drawn as points
+    feature_names: tuple[str, ...] = ()
+    image_points: bool = False
 
     def __len__(self) -> int:
         return int(self.data.shape[0]) if self.streamed_rows is None else self.streamed_rows
@@ -246,7 +250,7 @@ class TrajectoryRecorder:
         if it.twists is not None:
             row[self._twist], row[self._main], row[self._sec] = it.twists  # total, main, secondary
         row[self._e] = it.error
-        row[self._s] = it.measurement.s
+        row[self._s] = it.features
         q = it.measurement.q
         if self._has_joints and q is not None:
             row[self._q] = q

@@ -9,7 +9,7 @@ import numpy as np
 from vsredund.build import depth_mode
 from vsredund.config import Scenario
 from vsredund.control import RedundancyController, TaskContext
-from vsredund.spatial import pose_from_vector
+from vsredund.spatial import inverse, pose_from_vector, skew, thetau_from_rotation
 from vsredund.vision import PointFeatureTask, project_points, square_corners
 
 
@@ -46,3 +46,45 @@ def first_point_twice(scenario: Scenario) -> FirstPointTwice:
 def faster_controller(scenario: Scenario, tasks) -> RedundancyController:
     """The built-in controller with 1.5 times the scenario's gain: a controller factory's contract."""
     return RedundancyController(dataclasses.replace(scenario.controller, gain=1.5 * scenario.controller.gain), tasks)
+
+
+class PoseTask:
+    """A 6-dimensional main task that is not image points: position-based servoing in ViSP's ``cdMc``
+    convention, s = (t, θu) of the current camera in the desired one (vpFeatureTranslation(cdMc),
+    vpFeatureThetaU(cdRc)), s* = 0. From the true pose (the free camera's and the analytic arms' measurement).
+
+    L = [[cdRc, 0], [0, L_ω]], L_ω = I + (θ/2)[u]× + (1 − sinc θ / sinc²(θ/2)) [u]×² (Chaumette & Hutchinson
+    2006, eq 23; the sign of the θ/2 term is that of cdRc)."""
+
+    names = ("tx", "ty", "tz", "tux", "tuy", "tuz")
+    image_points = False
+
+    def __init__(self, T_cd_target: np.ndarray) -> None:
+        self.T_cd_target = T_cd_target
+        self.s_star = np.zeros(6)
+
+    def _cd_c(self, ctx) -> np.ndarray:
+        return self.T_cd_target @ inverse(ctx.measurement.T_cam_target)
+
+    def compute_features(self, ctx) -> np.ndarray:
+        T = self._cd_c(ctx)
+        return np.concatenate([T[:3, 3], thetau_from_rotation(T[:3, :3])])
+
+    def compute_error(self, ctx) -> np.ndarray:
+        return self.compute_features(ctx) - self.s_star
+
+    def compute_jacobian(self, ctx) -> np.ndarray:
+        T = self._cd_c(ctx)
+        tu = thetau_from_rotation(T[:3, :3])
+        theta = float(np.linalg.norm(tu))
+        U = skew(tu / theta) if theta > 1e-12 else np.zeros((3, 3))
+        sinc = np.sinc(theta / np.pi)  # numpy's sinc is sin(πx)/(πx)
+        sinc_half = np.sinc(theta / (2 * np.pi))
+        L_w = np.eye(3) + theta / 2 * U + (1 - sinc / sinc_half**2) * U @ U
+        L = np.zeros((6, 6))
+        L[:3, :3], L[3:, 3:] = T[:3, :3], L_w
+        return L
+
+
+def pose_task(scenario: Scenario) -> PoseTask:
+    return PoseTask(pose_from_vector(np.array(scenario.camera.goal)))

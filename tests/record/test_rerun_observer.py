@@ -141,7 +141,7 @@ class _PoseSpy:
     def __init__(self) -> None:
         self.T_cam_target: list[np.ndarray] = []
 
-    def on_start(self, info: PlantInfo, columns) -> None:
+    def on_start(self, info: PlantInfo, columns, task) -> None:
         pass
 
     def on_iteration(self, it, row) -> None:

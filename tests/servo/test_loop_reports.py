@@ -203,7 +203,7 @@ class Recorder:
         self.loop, self.stop_after = loop, stop_after
         self.started, self.info, self.rows, self.outcomes, self.finished = None, None, [], [], None
 
-    def on_start(self, info, columns):
+    def on_start(self, info, columns, task):
         self.started, self.info = list(columns), info
 
     def on_iteration(self, it, row):

@@ -66,7 +66,7 @@ def _iteration(k):
     )  # fmt: skip
     twist = np.full(6, float(k))
     m = SimpleNamespace(s=np.array([float(k)]), q=None)
-    return SimpleNamespace(k=k, time_s=k, measurement=m, error=np.array([float(k)]), step=step,
+    return SimpleNamespace(k=k, time_s=k, measurement=m, error=np.array([float(k)]), features=m.s, step=step,
                            twists=(twist, twist, twist), applied=None)  # fmt: skip
 
 

@@ -34,7 +34,7 @@ from vsredund.servo import (
 from vsredund.sim.free_camera import FreeCamera
 from vsredund.trajectory import CONTROL_SCALARS, Trajectory, column_names
 from vsredund.vision.features import DepthMode
-from vsredund.vision.tasks import PointFeatureTask
+from vsredund.vision.tasks import PointFeatureTask, point_names
 
 if TYPE_CHECKING:
     from vsredund.config import Scenario
@@ -230,6 +230,8 @@ def run_free_camera_compiled(run: FreeCameraRun) -> Trajectory:
         data=data[:rows].copy(),
         dt_s=run.dt_s,
         s_star=run.s_star,
+        feature_names=point_names(run.corners_target.shape[0]),
+        image_points=True,
         has_secondary=has_g,
         converged=outcome == codes.CONVERGED,
         stop_reason=stop_reason,

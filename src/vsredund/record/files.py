@@ -121,6 +121,8 @@ def trajectory_info(traj: Trajectory) -> dict[str, Any]:
     return {
         "dt_s": traj.dt_s,
         "s_star": traj.s_star,
+        "feature_names": list(traj.feature_names),
+        "image_points": traj.image_points,
         "has_secondary": traj.has_secondary,
         "interrupted": traj.interrupted,
         "band_rho": traj.band_rho,
@@ -171,6 +173,8 @@ def read_run(out_dir: Path) -> tuple[dict[str, Any], dict[str, Any], Trajectory]
             data=data,
             dt_s=info["dt_s"],
             s_star=np.array(info["s_star"], dtype=np.float64),
+            feature_names=tuple(info["feature_names"]),
+            image_points=info["image_points"],
             has_secondary=info["has_secondary"],
             converged=metrics["converged"],
             stop_reason=metrics["stop_reason"],

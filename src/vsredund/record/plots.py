@@ -47,15 +47,23 @@ def plot_run(
         t = traj.column("iteration")
         k = traj.s_star.shape[0]
         s = traj.block("s", k)
-        for p in range(k // 2):
-            ax[0].plot(s[:, 2 * p], s[:, 2 * p + 1], color=_COLORS[p], lw=1.0)
-            ax[0].plot(s[0, 2 * p], s[0, 2 * p + 1], "o", color=_COLORS[p], ms=3)
-            ax[0].plot(traj.s_star[2 * p], traj.s_star[2 * p + 1], "x", color="k", ms=5)
-        ax[0].set_title(f"{name}\nimage-point trajectories (x, y)", fontsize=8)
-        ax[0].invert_yaxis()  # image convention: y down
-        ax[0].set_aspect("equal", adjustable="datalim")
-        ax[1].plot(t, traj.block("e", k), lw=0.8)
-        ax[1].set_title("point errors e_i", fontsize=8)
+        if traj.image_points:  # the paper's view: each point's path in the image
+            for p in range(k // 2):
+                ax[0].plot(s[:, 2 * p], s[:, 2 * p + 1], color=_COLORS[p % len(_COLORS)], lw=1.0)
+                ax[0].plot(s[0, 2 * p], s[0, 2 * p + 1], "o", color=_COLORS[p % len(_COLORS)], ms=3)
+                ax[0].plot(traj.s_star[2 * p], traj.s_star[2 * p + 1], "x", color="k", ms=5)
+            ax[0].set_title(f"{name}\nimage-point trajectories (x, y)", fontsize=8)
+            ax[0].invert_yaxis()  # image convention: y down
+            ax[0].set_aspect("equal", adjustable="datalim")
+        else:  # any other task: its features by name over time, s* dotted
+            for i, label in enumerate(traj.feature_names):
+                color = _COLORS[i % len(_COLORS)]
+                ax[0].plot(t, s[:, i], color=color, lw=0.8, label=label)
+                ax[0].axhline(traj.s_star[i], color=color, lw=0.6, ls=":")
+            ax[0].legend(fontsize=5, ncol=3)
+            ax[0].set_title(f"{name}\nfeatures s (s* dotted)", fontsize=8)
+        ax[1].plot(t, traj.block("e", k), lw=0.8, label=list(traj.feature_names) or None)
+        ax[1].set_title("feature errors e_i", fontsize=8)
         ax[2].semilogy(t, np.maximum(traj.column("error_norm"), 1e-12), color="k", lw=1.0, label="||e||")
         ax2 = ax[2].twinx()
         ax2.plot(t, traj.column("projector_weight"), color="tab:red", lw=0.8, label="P_||e|| weight")

@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vsredund.plant import PlantInfo
-from vsredund.servo import Iteration
+from vsredund.servo import Iteration, TaskShape
 from vsredund.trajectory import Trajectory
 
 __all__ = ["ProgressLine"]
@@ -39,7 +39,7 @@ class ProgressLine:
         line = cls(max_iterations, stream)
         return [line] if line.enabled else []
 
-    def on_start(self, info: PlantInfo, columns: Sequence[str]) -> None:
+    def on_start(self, info: PlantInfo, columns: Sequence[str], task: TaskShape) -> None:
         self._t0 = self._last = time.perf_counter()
 
     def on_iteration(self, it: Iteration, row: NDArray[np.float64]) -> None:

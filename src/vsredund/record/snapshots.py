@@ -12,7 +12,7 @@ from numpy.typing import NDArray
 
 from vsredund.control.occlusion import min_margin
 from vsredund.plant import PlantInfo
-from vsredund.servo import Iteration
+from vsredund.servo import Iteration, TaskShape
 from vsredund.trajectory import Trajectory
 
 __all__ = ["Snapshot", "WristSnapshots"]
@@ -26,7 +26,7 @@ class WristSnapshots:
         self._closest: tuple[float, Snapshot] | None = None
         self._last: Snapshot | None = None
 
-    def on_start(self, info: PlantInfo, columns: Sequence[str]) -> None:
+    def on_start(self, info: PlantInfo, columns: Sequence[str], task: TaskShape) -> None:
         pass
 
     def on_iteration(self, it: Iteration, row: NDArray[np.float64]) -> None:

@@ -20,11 +20,26 @@ if TYPE_CHECKING:
     from vsredund.control.context import Context
     from vsredund.plant import Measurement
 
-__all__ = ["FeatureTask", "PointFeatureTask"]
+__all__ = ["FeatureTask", "PointFeatureTask", "point_names"]
+
+
+def point_names(n_points: int) -> tuple[str, ...]:
+    """``x1, y1, x2, y2, …``: the names of n image points' coordinates, counted from 1 like the columns."""
+    return tuple(f"{axis}{i}" for i in range(1, n_points + 1) for axis in "xy")
 
 
 class FeatureTask(Protocol):
+    """A main task declares its shape: k features, their names (the trajectory's s_i / e_i columns in that
+    order, the plots' and Rerun's labels) and whether they are image points (x1, y1, x2, y2, …: only then
+    drawn as points in the image); the loop checks every iteration's s, e and L against it."""
+
+    names: tuple[str, ...]  # one per feature (k)
+    image_points: bool
     s_star: NDArray[np.float64]  # the desired features (k), for recorders
+
+    def compute_features(self, ctx: Context) -> NDArray[np.float64]:
+        """s (k) of this iteration, as recorded."""
+        ...
 
     def compute_error(self, ctx: Context) -> NDArray[np.float64]:
         """e (k) of this iteration (``ctx.measurement``: what the plant measured)."""
@@ -38,14 +53,21 @@ class FeatureTask(Protocol):
 class PointFeatureTask:
     """Image points x = X/Z, y = Y/Z; e = s − s*; L_s per ViSP's CURRENT / DESIRED / MEAN choice."""
 
+    image_points = True
+
     def __init__(self, s_star: NDArray[np.float64], Z_star: NDArray[np.float64], depth_mode: DepthMode) -> None:
         self.s_star = s_star
+        self.names = point_names(s_star.shape[0] // 2)
         self.Z_star = Z_star
         self.depth_mode = DepthMode(depth_mode)  # also accepts the strings "current", "desired", "mean"
         self._L_star = interaction_matrix(s_star, Z_star)  # L_s(s*, Z*), constant: computed once
 
-    def compute_error(self, ctx: Context) -> NDArray[np.float64]:
+    def compute_features(self, ctx: Context) -> NDArray[np.float64]:
         m: Measurement = ctx.measurement  # type: ignore[assignment]  # the loop's context holds the plant's
+        return m.s
+
+    def compute_error(self, ctx: Context) -> NDArray[np.float64]:
+        m: Measurement = ctx.measurement  # type: ignore[assignment]
         return m.s - self.s_star
 
     def compute_jacobian(self, ctx: Context) -> NDArray[np.float64]:

@@ -7,6 +7,7 @@ import rerun.blueprint as rrb
 from vsredund.record.rerun.paths import (
     ERROR,
     ERROR_NORM,
+    FEATURES,
     GAIN,
     IMAGE,
     JOINT_POSITION,
@@ -29,7 +30,8 @@ def default_blueprint(*, has_joints: bool) -> rrb.Blueprint:
             rrb.Spatial3DView(name="3-D", origin=WORLD),
         ),
         rrb.Vertical(
-            rrb.TimeSeriesView(name="point errors e_i", origin=ERROR),
+            rrb.TimeSeriesView(name="features s, by the task's names", origin=FEATURES),
+            rrb.TimeSeriesView(name="feature errors e_i", origin=ERROR),
             rrb.TimeSeriesView(
                 name="‖e‖ and λ̄",
                 origin="/",

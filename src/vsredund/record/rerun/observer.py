@@ -31,6 +31,7 @@ from vsredund.record.rerun.paths import (
     ERROR,
     ERROR_NORM,
     EVENTS,
+    FEATURES,
     GAIN,
     IMAGE,
     IMAGE_TRAJECTORY,
@@ -54,14 +55,13 @@ from vsredund.trajectory import (
     S_PREFIX,
     TWIST,
     Trajectory,
-    count_indexed,
     indexed_columns,
 )
 from vsredund.vision.camera import PinholeCamera
 
 if TYPE_CHECKING:  # types only: the recorder does not depend on the loop or the config at run time
     from vsredund.config import Scenario
-    from vsredund.servo import Iteration
+    from vsredund.servo import Iteration, TaskShape
 
 __all__ = ["RerunObserver"]
 
@@ -134,10 +134,11 @@ class RerunObserver:
 
     # -- start: what the plant is ------------------------------------------------------------------------
 
-    def on_start(self, info: PlantInfo, columns: Sequence[str]) -> None:
+    def on_start(self, info: PlantInfo, columns: Sequence[str], task: TaskShape) -> None:
         index = {name: i for i, name in enumerate(columns)}
-        n_features = count_indexed(columns, E_PREFIX)
-        self.n_points = n_features // 2
+        n_features = len(task.names)
+        # the image views (current, desired, trajectories) exist only for a task whose features are image points
+        self.n_points = n_features // 2 if task.image_points else 0
         self.is_arm = info.joints is not None
         # Column indices of a trajectory row, resolved once by name.
         self._c_iteration, self._c_time = index["iteration"], index["time"]
@@ -185,7 +186,6 @@ class RerunObserver:
         self._poses = np.zeros((rows, 4, 4))
         self._count = 0
         self._last_flush = time.perf_counter()
-        self._desired_logged = False
         self._image_ks: list[int] = []
         self._image_blobs: list[bytes] = []
         self._corner_ks: list[int] = []
@@ -198,7 +198,9 @@ class RerunObserver:
         self._link_count = 0
         self._last_link_flush = time.perf_counter()
         self._started = True
-        log_scene(self.rec, info, camera, self._point_colors, is_arm=self.is_arm)
+        log_scene(self.rec, info, camera, self._point_colors, task.names, is_arm=self.is_arm)
+        if self.n_points:
+            self._log_desired(task.s_star)
         if self._links is not None:
             self._link_names, self._link_paths = log_robot_meshes(self.rec, self._links)
             self._link_buf = np.zeros((self._flush_rows, len(self._link_names), 4, 4))
@@ -212,10 +214,6 @@ class RerunObserver:
 
     def on_iteration(self, it: Iteration, row: NDArray[np.float64]) -> None:
         m, k, i = it.measurement, it.k, self._count
-        if not self._desired_logged:
-            # s* is not part of the observer contract; e = s − s* gives it back from the first iteration
-            self._log_desired(m.s - it.error)
-            self._desired_logged = True
         self._rows[i] = row
         # the pose of measurement k; the free camera's world is the target frame (T_world_cam = T_cam_target⁻¹)
         self._poses[i] = m.T_world_cam if m.T_world_cam is not None else inverse(m.T_cam_target)
@@ -270,10 +268,13 @@ class RerunObserver:
             send(JOINT_POSITION, times, rr.Scalars.columns(scalars=q))
             send(JOINT_VELOCITY, times, rr.Scalars.columns(scalars=rows[:, self._c_qdot] / self._qdot_max))
 
-        px = rows[:, self._c_s].reshape(b, self.n_points, 2) * self._f_px + self._c_px
-        send(CURRENT, times, rr.Points2D.columns(positions=px.reshape(-1, 2)).partition(np.full(b, self.n_points)))
-        self._image_blocks.put(ks, px)
-        self._image_blocks.send(ks, times_s)
+        send(FEATURES, times, rr.Scalars.columns(scalars=rows[:, self._c_s]))
+        if self.n_points:
+            px = rows[:, self._c_s].reshape(b, self.n_points, 2) * self._f_px + self._c_px
+            positions = rr.Points2D.columns(positions=px.reshape(-1, 2)).partition(np.full(b, self.n_points))
+            send(CURRENT, times, positions)
+            self._image_blocks.put(ks, px)
+            self._image_blocks.send(ks, times_s)
         T = self._poses[:b]
         send_transforms(self.rec, CAMERA, times, T, self._mat_type)
         self._path_blocks.put(ks, T[:, None, :3, 3])

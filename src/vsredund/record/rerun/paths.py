@@ -44,6 +44,7 @@ __all__ = [
     "ERROR",
     "ERROR_NORM",
     "EVENTS",
+    "FEATURES",
     "GAIN",
     "IMAGE",
     "IMAGE_PLANE_DISTANCE_M",
@@ -76,6 +77,7 @@ IMAGE_TRAJECTORY = "world/camera/image/trajectory"
 CAMERA_PATH = "world/camera_path"
 ROBOT = "world/robot"
 ERROR = "plots/error"
+FEATURES = "plots/features"
 ERROR_NORM = "plots/error_norm"
 SWITCH_WEIGHT = "plots/switch_weight"
 GAIN = "plots/gain"

@@ -14,6 +14,7 @@ from vsredund.record.rerun.paths import (
     DETECTED,
     ERROR,
     ERROR_NORM,
+    FEATURES,
     GAIN,
     IMAGE,
     IMAGE_PLANE_DISTANCE_M,
@@ -38,6 +39,7 @@ def log_scene(
     info: PlantInfo,
     camera: PinholeCamera,
     colors: list[tuple[int, int, int]],
+    feature_names: tuple[str, ...],
     *,
     is_arm: bool,
 ) -> None:
@@ -60,10 +62,12 @@ def log_scene(
         ),
         static=True,
     )
-    rec.log(CURRENT, rr.Points2D.from_fields(colors=colors, radii=[3.0]), static=True)
+    if colors:  # one colour per image point of the task: none for a task of other features
+        rec.log(CURRENT, rr.Points2D.from_fields(colors=colors, radii=[3.0]), static=True)
     rec.log(DETECTED, rr.Points2D.from_fields(colors=[(255, 0, 255)], radii=[2.0]), static=True)
 
-    rec.log(ERROR, rr.SeriesLines(names=indexed_columns(E_PREFIX, len(colors) * 2)), static=True)
+    rec.log(ERROR, rr.SeriesLines(names=indexed_columns(E_PREFIX, len(feature_names))), static=True)
+    rec.log(FEATURES, rr.SeriesLines(names=list(feature_names)), static=True)
     rec.log(ERROR_NORM, rr.SeriesLines(names=["‖e‖"], colors=[(0, 0, 0)]), static=True)
     rec.log(SWITCH_WEIGHT, rr.SeriesLines(names=["λ̄"], colors=[(214, 39, 40)]), static=True)
     rec.log(GAIN, rr.SeriesLines(names=["λ"], colors=[(31, 119, 180)]), static=True)
