@@ -123,7 +123,7 @@ class RowSummary:
 
 def compute_metrics(traj: Trajectory) -> dict[str, Any]:
     summary = traj.summary
-    if summary is None:  # the rows are in memory: one chunk
+    if not isinstance(summary, RowSummary):  # the rows are in memory (no summary): one chunk
         summary = RowSummary(traj.columns, traj.joints, traj.band_rho)
         summary.update(traj.data)
     rows = summary.rows

@@ -18,11 +18,40 @@ from typing import TYPE_CHECKING, Any, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
-from vsredund.plant import JointInfo
+from vsredund.plant import Applied, JointInfo, Measurement
 
 if TYPE_CHECKING:
-    from vsredund.metrics import RowSummary
-    from vsredund.servo import Iteration
+    from vsredund.control.controller import ControlStep
+
+
+class RowReducer(Protocol):
+    """What the recorder hands each full chunk to (:class:`vsredund.metrics.RowSummary` is one): declared
+    here so that the row store does not import the metrics that read it."""
+
+    def update(self, rows: NDArray[np.float64]) -> None: ...
+
+
+class RecordedIteration(Protocol):
+    """What the recorder reads of one iteration (:class:`vsredund.servo.Iteration` is one), declared here so
+    that the row store does not import the loop that fills it."""
+
+    @property
+    def k(self) -> int: ...
+    @property
+    def time_s(self) -> float: ...
+    @property
+    def measurement(self) -> Measurement: ...
+    @property
+    def error(self) -> NDArray[np.float64]: ...
+    @property
+    def features(self) -> NDArray[np.float64]: ...
+    @property
+    def step(self) -> ControlStep: ...
+    @property
+    def twists(self) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]] | None: ...
+    @property
+    def applied(self) -> Applied | None: ...
+
 
 __all__ = [
     "CHUNK_ROWS",
@@ -117,7 +146,7 @@ class Trajectory:
     interrupted: bool = False  # stopped on request (SIGINT / SIGTERM): the rows are those done until then
     # A run streamed to a RowSink: `data` holds only the last row, `summary` the reductions the metrics need
     # and `streamed_rows` the number of rows written. None: every row is in `data`.
-    summary: RowSummary | None = None
+    summary: RowReducer | None = None
     streamed_rows: int | None = None
     # the main task's declaration (vsredund.vision.FeatureTask): one name per feature (the s_i / e_i columns
     # in order), and whether the features are image points (x1, y1, x2, y2, …), the only ones drawn as points
@@ -173,7 +202,7 @@ class TrajectoryRecorder:
         joints: JointInfo | None,
         *,
         sink: RowSink | None = None,
-        summary: RowSummary | None = None,
+        summary: RowReducer | None = None,
         chunk_rows: int = CHUNK_ROWS,
         occluder: bool = False,
     ) -> None:
@@ -225,7 +254,7 @@ class TrajectoryRecorder:
                 self._last = rows[-1].copy()
         self._count = 0
 
-    def record(self, it: Iteration) -> NDArray[np.float64]:
+    def record(self, it: RecordedIteration) -> NDArray[np.float64]:
         """Write iteration `it` into the next row and return that row (a view)."""
         if self._count == self._chunk.shape[0]:
             self._flush()

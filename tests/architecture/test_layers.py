@@ -106,3 +106,74 @@ def test_the_checker_sees_an_upward_import(tmp_path):
         "def f():\n    from vsredund.commands import run\n"
     )
     assert runtime_imports(bad) == [(5, "vsredund.commands")]
+
+
+def all_imports(path: Path, modules: set[str]) -> set[str]:
+    """The package modules `path` imports, anywhere in the file: `if TYPE_CHECKING:` blocks and function
+    bodies included (a circle hidden behind either is still two files that cannot be read apart). ``from
+    vsredund.x import y`` names the module ``vsredund.x.y`` when that is one, else ``vsredund.x``."""
+    found: set[str] = set()
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.Import):
+            found.update(a.name for a in node.names if a.name.startswith("vsredund"))
+        elif isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("vsredund"):
+            for alias in node.names:
+                sub = f"{node.module}.{alias.name}"
+                found.add(sub if sub in modules or f"{sub}.__init__" in modules else node.module)
+    return {m if m in modules else f"{m}.__init__" for m in found}
+
+
+def import_circles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """The strongly connected components of more than one module (Tarjan's algorithm), each sorted."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on_stack: set[str] = set()
+    circles: list[list[str]] = []
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on_stack.add(v)
+        for w in graph.get(v, ()):
+            if w not in graph:
+                continue
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on_stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            component = []
+            while True:
+                w = stack.pop()
+                on_stack.discard(w)
+                component.append(w)
+                if w == v:
+                    break
+            if len(component) > 1:
+                circles.append(sorted(component))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return circles
+
+
+def test_no_import_circles_between_files():
+    modules = dict(_modules())
+    names = set(modules)
+    graph = {m: all_imports(p, names) - {m} for m, p in modules.items()}
+    assert import_circles(graph) == []
+
+
+def test_the_circle_finder_sees_a_circle_behind_type_checking_and_a_function(tmp_path):
+    a, b, c = tmp_path / "a.py", tmp_path / "b.py", tmp_path / "c.py"
+    a.write_text("from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    from vsredund.b import X\n")
+    b.write_text("def f():\n    from vsredund.c import Y\n")
+    c.write_text("import vsredund.a\n")
+    names = {"vsredund.a", "vsredund.b", "vsredund.c"}
+    graph = {f"vsredund.{p.stem}": all_imports(p, names) for p in (a, b, c)}
+    assert import_circles(graph) == [["vsredund.a", "vsredund.b", "vsredund.c"]]
+    graph["vsredund.c"] = set()
+    assert import_circles(graph) == []

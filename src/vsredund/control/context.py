@@ -9,17 +9,30 @@ is one (structurally).
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any, NamedTuple, Protocol
+from dataclasses import dataclass
+from typing import Any, NamedTuple, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
 from vsredund.spatial import inverse
 
-if TYPE_CHECKING:
-    from vsredund.control.secondary import Proximity
+__all__ = ["Context", "Proximity", "Sensed", "Sensing"]
 
-__all__ = ["Context", "Sensed", "Sensing"]
+
+@dataclass(frozen=True)
+class Proximity:
+    """Distances from the robot to the obstacles near it, as the plant measured them (pairs i = 1..m).
+
+    For pair i (one robot geom, one obstacle) the distance d_i changes as ḋ_i = a_i·q̇ + drift_i, with
+    a_i = n_iᵀ J_i: n_i the unit normal from the obstacle's nearest point to the robot's, J_i the 3×n
+    Jacobian of the robot's nearest point (world frame), drift_i = −n_iᵀ v_obstacle_i.
+    """
+
+    distance_m: NDArray[np.float64]  # m, signed (≤ 0: touching)
+    distance_jacobian: NDArray[np.float64]  # m×n rows a_i [m/rad]
+    drift_m_s: NDArray[np.float64]  # m, the obstacles' own contribution to ḋ [m/s]
+    labels: tuple[str, ...] = ()  # "link / obstacle #k" per pair, for messages
 
 
 class Sensed(Protocol):

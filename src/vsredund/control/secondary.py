@@ -17,25 +17,10 @@ from typing import NamedTuple, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
-from vsredund.control.context import Context
+from vsredund.control.context import Context, Proximity
 from vsredund.control.linalg import pinv
 from vsredund.control.projectors import Projection
 from vsredund.errors import PartError
-
-
-@dataclass(frozen=True)
-class Proximity:
-    """Distances from the robot to the obstacles near it, as the plant measured them (pairs i = 1..m).
-
-    For pair i (one robot geom, one obstacle) the distance d_i changes as ḋ_i = a_i·q̇ + drift_i, with
-    a_i = n_iᵀ J_i: n_i the unit normal from the obstacle's nearest point to the robot's, J_i the 3×n
-    Jacobian of the robot's nearest point (world frame), drift_i = −n_iᵀ v_obstacle_i.
-    """
-
-    distance_m: NDArray[np.float64]  # m, signed (≤ 0: touching)
-    distance_jacobian: NDArray[np.float64]  # m×n rows a_i [m/rad]
-    drift_m_s: NDArray[np.float64]  # m, the obstacles' own contribution to ḋ [m/s]
-    labels: tuple[str, ...] = ()  # "link / obstacle #k" per pair, for messages
 
 
 class TaskContext(NamedTuple):
