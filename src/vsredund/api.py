@@ -26,7 +26,7 @@ from enum import StrEnum
 from pathlib import Path
 from typing import Any
 
-from vsredund.build import build_loop
+from vsredund.build import ControllerFactory, Parts, build_loop
 from vsredund.config import Scenario, load_scenario, resolve_scenario
 from vsredund.control.secondary import SecondaryTask
 from vsredund.metrics import compute_metrics
@@ -132,13 +132,15 @@ def run(
     observers: Sequence[ServoObserver] = (),
     secondary_tasks: Sequence[SecondaryTask] = (),
     feature_task: FeatureTask | None = None,
-    controller: Controller | None = None,
+    controller: Controller | ControllerFactory | None = None,
     engine: str = "numpy",
     out: Path | str | None = None,
     on_loop: Callable[[ServoLoop], None] | None = None,
 ) -> Result:
     """Run one scenario to its end; extra secondary tasks are summed with the scenario's (P·Σg), a feature
-    task or a controller replaces the built-in one. ``engine="compiled"`` runs a free-camera scenario through
+    task or a controller replaces the built-in one (composed by :func:`vsredund.build.build_loop`: a controller
+    instance is refused where there are secondary tasks it would not get; give a factory ``(scenario, tasks) ->
+    Controller`` then). ``engine="compiled"`` runs a free-camera scenario through
     the numba kernel (held to the numpy reference to 1e-12); what it does not cover runs on numpy, with a
     one-line notice on stderr. With `out`, an earlier run's files there (a folder with a metrics.json: its
     trajectory.csv, metrics.json and figure.png) are removed first, then the rows are streamed to
@@ -156,26 +158,20 @@ def run(
     if engine == "compiled":
         from vsredund.kernel import free_camera_run, run_free_camera_compiled, unsupported
 
-        extras = observers or secondary_tasks or feature_task is not None or controller is not None
+        extras = Parts(observers, secondary_tasks, feature_task, controller).any
         reason = "observers and your own parts run on the numpy reference" if extras else unsupported(sc)
         if reason is None:  # milliseconds: not streamed (out is written by Result.write) nor interruptible
             trajectory = run_free_camera_compiled(free_camera_run(sc))
             return Result(sc, trajectory, compute_metrics(trajectory), provenance(sc), None)
         print(f"vsredund: the compiled engine does not run this: {reason}; numpy is used", file=sys.stderr)
-    loop = build_loop(sc)
     sink = None
     if out is not None:
         from vsredund.record.files import TRAJECTORY_FILE, TrajectoryCsvStream
 
+        sink = TrajectoryCsvStream(Path(out) / TRAJECTORY_FILE)  # opens its file when the run starts
+    loop = build_loop(sc, Parts(observers, secondary_tasks, feature_task, controller, sink))
+    if out is not None:  # after the build: a scenario refused there leaves nothing behind
         Path(out).mkdir(parents=True, exist_ok=True)
-        sink = loop.row_sink = TrajectoryCsvStream(Path(out) / TRAJECTORY_FILE)
-    if secondary_tasks:
-        loop.controller.tasks = [*loop.controller.tasks, *secondary_tasks]
-    if feature_task is not None:
-        loop.task = feature_task
-    if controller is not None:
-        loop.controller = controller
-    loop.observers.extend(observers)
     if on_loop is not None:
         on_loop(loop)
     trajectory = loop.run()

@@ -1,4 +1,8 @@
-"""From a validated :class:`Scenario` to a ready :class:`ServoLoop` (plant, controller, desired features).
+"""From a validated :class:`Scenario` to a ready :class:`ServoLoop` (plant, controller, desired features): the
+one assembly. Every caller (the API, every CLI command, check, sweep workers, the bench, the compiled engine's
+lowering) builds its loop with :func:`build_loop`, and what a caller adds (observers, a row sink, its own
+secondary tasks, feature task or controller: :class:`Parts`) is composed here, before the loop exists, never
+written into a built loop afterwards.
 
 The free camera needs nothing beyond numpy; arm plants import their simulator adapters lazily here, so
 `vsredund run` on a free-camera scenario never pays for mujoco, pinocchio or OpenCV.
@@ -7,7 +11,9 @@ The free camera needs nothing beyond numpy; arm plants import their simulator ad
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
 
@@ -21,9 +27,10 @@ from vsredund.control.secondary import ConstantJointVelocity, ConstantTwist, Sec
 from vsredund.errors import ScenarioError, UnreachableError
 from vsredund.plant import Plant
 from vsredund.plugins import load_plugin
-from vsredund.servo import Controller, ServoLoop
+from vsredund.servo import Controller, ServoLoop, ServoObserver
 from vsredund.sim.free_camera import FreeCamera
 from vsredund.spatial import inverse, pose_from_vector
+from vsredund.trajectory import RowSink
 from vsredund.vision.features import DepthMode, project_points, square_corners
 from vsredund.vision.tasks import FeatureTask, PointFeatureTask
 
@@ -34,7 +41,36 @@ if TYPE_CHECKING:  # adapters imported lazily below: a free-camera build never l
     from vsredund.vision.camera import PinholeCamera
     from vsredund.vision.source import FeatureSource as FeatureSourceContract
 
-__all__ = ["arm_start", "build_arm_loop", "build_loop", "depth_mode", "secondary_tasks"]
+__all__ = ["NO_PARTS", "Parts", "arm_start", "build_arm_loop", "build_loop", "depth_mode", "secondary_tasks"]
+
+# a controller of your own, or what makes one from the scenario and its secondary tasks (as [controller] custom)
+ControllerFactory = Callable[[Scenario, list[SecondaryTask]], Controller]
+
+
+@dataclass(frozen=True)
+class Parts:
+    """What a caller adds to the scenario's own parts (the keyword arguments of :func:`vsredund.run`).
+
+    ``secondary_tasks`` are summed with the scenario's (P·Σg). ``feature_task`` replaces the image points and
+    ``controller`` the built-in controller; a controller *instance* cannot receive the secondary tasks, so it is
+    refused when there are any (pass a factory ``(scenario, tasks) -> Controller`` instead), and either
+    replacement is refused when the scenario names its own plug-in for it: nothing is dropped silently."""
+
+    observers: Sequence[ServoObserver] = ()
+    secondary_tasks: Sequence[SecondaryTask] = ()
+    feature_task: FeatureTask | None = None
+    controller: Controller | ControllerFactory | None = None
+    row_sink: RowSink | None = None
+
+    @property
+    def any(self) -> bool:
+        """Whether anything is added (the compiled engine runs only the scenario's own parts)."""
+        return bool(
+            self.observers or self.secondary_tasks or self.feature_task is not None or self.controller is not None
+        )
+
+
+NO_PARTS = Parts()
 
 
 def secondary_tasks(
@@ -96,10 +132,11 @@ def secondary_tasks(
     return tasks
 
 
-def build_loop(scenario: Scenario) -> ServoLoop:
-    """A ready loop for `scenario`: plant, point-feature task, controller and its secondary tasks."""
+def build_loop(scenario: Scenario, parts: Parts = NO_PARTS) -> ServoLoop:
+    """A ready loop for `scenario`: plant, point-feature task, controller and its secondary tasks, with the
+    caller's `parts` composed in (:class:`Parts`)."""
     if scenario.plant.is_arm:
-        return build_arm_loop(scenario)
+        return build_arm_loop(scenario, parts)
     corners = square_corners(scenario.target.side_m)
     s_star, Z_star = _desired_features(scenario, pose_from_vector(np.array(scenario.camera.goal)), corners)
     plant = FreeCamera(
@@ -108,7 +145,7 @@ def build_loop(scenario: Scenario) -> ServoLoop:
         max_linear_speed=scenario.max_linear_speed,
         max_angular_speed_rad=scenario.max_angular_speed_rad,
     )
-    return _servo_loop(scenario, plant, s_star, Z_star, secondary_tasks(scenario))
+    return _servo_loop(scenario, parts, plant, s_star, Z_star, secondary_tasks(scenario))
 
 
 def _desired_features(
@@ -129,6 +166,7 @@ def depth_mode(scenario: Scenario) -> DepthMode:
 
 def _servo_loop(
     scenario: Scenario,
+    parts: Parts,
     plant: Plant,
     s_star: np.ndarray,
     Z_star: np.ndarray,
@@ -137,21 +175,14 @@ def _servo_loop(
     kinematics: ArmKinematics | None = None,
 ) -> ServoLoop:
     """The loop settings every plant shares."""
-    jl, ctrl = scenario.joint_limits, scenario.controller
-    controller: Controller = (
-        RedundancyController(ctrl, tasks, check_inputs=False)
-        if ctrl.custom is None
-        else load_plugin(scenario, "[controller] custom", ctrl.custom)(scenario, tasks)
-    )
-    task: FeatureTask = (
-        PointFeatureTask(s_star, Z_star, depth_mode(scenario))
-        if ctrl.feature_task is None
-        else load_plugin(scenario, "[controller] feature_task", ctrl.feature_task)(scenario)
-    )
+    jl = scenario.joint_limits
+    tasks = [*tasks, *parts.secondary_tasks]
     return ServoLoop(
+        controller=_controller(scenario, parts, tasks),
+        task=_feature_task(scenario, parts, s_star, Z_star),
+        observers=list(parts.observers),
+        row_sink=parts.row_sink,
         plant=plant,
-        controller=controller,
-        task=task,
         dt_s=scenario.dt_s,
         max_iterations=scenario.max_iterations,
         tolerance=scenario.tolerance,
@@ -163,6 +194,45 @@ def _servo_loop(
         band_rho=None if jl is None else jl.rho,  # for metrics.band_iterations
         extra_metrics={} if extra_metrics is None else extra_metrics,
     )
+
+
+def _controller(scenario: Scenario, parts: Parts, tasks: list[SecondaryTask]) -> Controller:
+    """The built-in controller, the scenario's plug-in or the caller's, each given every secondary task."""
+    custom, given = scenario.controller.custom, parts.controller
+    if given is None:
+        if custom is None:
+            return RedundancyController(scenario.controller, tasks, check_inputs=False)
+        return load_plugin(scenario, "[controller] custom", custom)(scenario, tasks)
+    if custom is not None:
+        raise ScenarioError(
+            f"{scenario.label}: names its own controller ([controller] custom = {custom!r}): pass controller= "
+            "or keep that key, not both"
+        )
+    if hasattr(given, "compute"):  # an instance: it owns its tasks, so there must be none to hand it
+        if tasks:
+            names = ", ".join(type(t).__name__ for t in tasks)
+            raise ScenarioError(
+                f"{scenario.label}: controller={type(given).__name__}(...) replaces the controller that would have "
+                f"received the secondary tasks ({names}); pass a factory controller=lambda scenario, tasks: ... "
+                "that gives them to yours, or remove them (the scenario's [secondary] table, secondary_tasks=)"
+            )
+        return cast(Controller, given)
+    return cast(ControllerFactory, given)(scenario, tasks)
+
+
+def _feature_task(scenario: Scenario, parts: Parts, s_star: np.ndarray, Z_star: np.ndarray) -> FeatureTask:
+    """The image points, the scenario's plug-in or the caller's feature task."""
+    named = scenario.controller.feature_task
+    if parts.feature_task is not None:
+        if named is not None:
+            raise ScenarioError(
+                f"{scenario.label}: names its own feature task ([controller] feature_task = {named!r}): pass "
+                "feature_task= or keep that key, not both"
+            )
+        return parts.feature_task
+    if named is not None:
+        return load_plugin(scenario, "[controller] feature_task", named)(scenario)
+    return PointFeatureTask(s_star, Z_star, depth_mode(scenario))
 
 
 def _joint_vector(scenario: Scenario, key: str, values: tuple[float, ...], n: int) -> np.ndarray:
@@ -265,7 +335,7 @@ def arm_start(scenario: Scenario) -> tuple[ArmKinematics, np.ndarray, np.ndarray
     return kin, _start_configuration(scenario, kin, T_world_target), T_world_target
 
 
-def build_arm_loop(scenario: Scenario) -> ServoLoop:
+def build_arm_loop(scenario: Scenario, parts: Parts = NO_PARTS) -> ServoLoop:
     """Panda / UR5: Pinocchio kinematics, start by IK (or given joints), features from the chosen source."""
     from vsredund.sim.arm_plant import AnalyticFeatures, ArmPlant
 
@@ -321,7 +391,7 @@ def build_arm_loop(scenario: Scenario) -> ServoLoop:
     )
     pool.give_back_when_collected(plant, sim)  # the plant owns the arm for this run
     tasks = secondary_tasks(scenario, kin.q_min, kin.q_max)
-    return _servo_loop(scenario, plant, s_star, Z_star, tasks, extra_metrics, kin)
+    return _servo_loop(scenario, parts, plant, s_star, Z_star, tasks, extra_metrics, kin)
 
 
 def _obstacle_geoms(scenario: Scenario) -> list[ObstacleGeom]:

@@ -265,8 +265,8 @@ def test_the_cli_exits_1_and_writes_its_outputs(scenario_file, tmp_path, monkeyp
     corruption, reason = STOPS[case]
     build_loop = vsredund.build.build_loop
 
-    def build_with_synthetic_wrist(scenario):
-        loop = build_loop(scenario)
+    def build_with_synthetic_wrist(scenario, parts):
+        loop = build_loop(scenario, parts)
         loop.plant.source.sim = SyntheticWrist(loop, corruption, K)
         return loop
 
