@@ -27,7 +27,7 @@ def test_a_controller_instance_where_there_are_secondary_tasks_is_refused_naming
     mine = RedundancyController(ControllerConfig(), [])
     with pytest.raises(
         ScenarioError,
-        match=r"paper-case2b: controller=RedundancyController\(\.\.\.\) replaces the "
+        match=r"paper-case2b\.toml: controller=RedundancyController\(\.\.\.\) replaces the "
         r"controller that would have received the secondary tasks \(ConstantTwist, SideStep\)",
     ):
         vsredund.run("paper-case2b", controller=mine, secondary_tasks=[SideStep()])
