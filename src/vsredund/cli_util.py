@@ -10,6 +10,7 @@
 
 from __future__ import annotations
 
+import argparse
 import signal
 import sys
 import tempfile
@@ -111,3 +112,14 @@ def stop_on_signals(request_stop: Callable[[str], None]) -> Iterator[list[int]]:
         yield received
     finally:
         restore()
+
+
+def add_run_sources(parser: argparse.ArgumentParser) -> None:
+    """The positional runs of `compare` and `figure`: scenarios to run or saved run folders to reopen."""
+    parser.add_argument(
+        "scenarios",
+        nargs="+",
+        metavar="NAME|PATH|DIR",
+        help="bundled scenario names, .toml paths or saved run folders (a bundled name wins over a folder of "
+        "that name: write ./NAME for the folder)",
+    )

@@ -18,7 +18,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from vsredund.cli_util import EXIT_FAILED, EXIT_OK, check_output, scenario_or_saved_run
+from vsredund.cli_util import EXIT_FAILED, EXIT_OK, add_run_sources, check_output, scenario_or_saved_run
 
 ORDER = 20
 
@@ -91,13 +91,7 @@ def register(sub: argparse._SubParsersAction) -> None:
             "otherwise, 2 on bad input."
         ),
     )
-    p.add_argument(
-        "scenarios",
-        nargs="+",
-        metavar="NAME|PATH|DIR",
-        help="bundled scenario names, .toml paths or saved run folders (a bundled name wins over a folder of "
-        "that name: write ./NAME for the folder)",
-    )
+    add_run_sources(p)
     p.add_argument(
         "--plot",
         type=Path,

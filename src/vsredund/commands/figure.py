@@ -12,7 +12,7 @@ import sys
 import time
 from pathlib import Path
 
-from vsredund.cli_util import EXIT_FAILED, EXIT_OK, EXIT_USAGE, check_output, scenario_or_saved_run
+from vsredund.cli_util import EXIT_FAILED, EXIT_OK, EXIT_USAGE, add_run_sources, check_output, scenario_or_saved_run
 
 ORDER = 20
 
@@ -66,12 +66,6 @@ def register(sub: argparse._SubParsersAction) -> None:
             "every run converged, 1 otherwise (the figure is written either way), 2 on bad input."
         ),
     )
-    p.add_argument(
-        "scenarios",
-        nargs="+",
-        metavar="NAME|PATH|DIR",
-        help="bundled scenario names, .toml paths or saved run folders (a bundled name wins over a folder of "
-        "that name: write ./NAME for the folder)",
-    )
+    add_run_sources(p)
     p.add_argument("--out", type=Path, required=True, metavar="FILE.png", help="the figure to write")
     p.set_defaults(func=_cmd_figure)
