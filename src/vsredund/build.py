@@ -171,15 +171,14 @@ def _servo_loop(
     s_star: np.ndarray,
     Z_star: np.ndarray,
     tasks: list[SecondaryTask],
-    extra_metrics: dict[str, float] | None = None,
+    taught_error_px: float | None = None,
     kinematics: ArmKinematics | None = None,
 ) -> ServoLoop:
     """The loop settings every plant shares."""
-    jl = scenario.joint_limits
     tasks = [*tasks, *parts.secondary_tasks]
     return ServoLoop(
         controller=_controller(scenario, parts, tasks),
-        task=_feature_task(scenario, parts, s_star, Z_star),
+        task=_feature_task(scenario, parts, s_star, Z_star, taught_error_px),
         observers=list(parts.observers),
         row_sink=parts.row_sink,
         plant=plant,
@@ -191,8 +190,6 @@ def _servo_loop(
         max_command_joint_speed_rad_s=scenario.max_command_joint_speed,
         goal_depths_m=Z_star,
         kinematics=kinematics,
-        band_rho=None if jl is None else jl.rho,  # for metrics.band_iterations
-        extra_metrics={} if extra_metrics is None else extra_metrics,
     )
 
 
@@ -220,8 +217,10 @@ def _controller(scenario: Scenario, parts: Parts, tasks: list[SecondaryTask]) ->
     return cast(ControllerFactory, given)(scenario, tasks)
 
 
-def _feature_task(scenario: Scenario, parts: Parts, s_star: np.ndarray, Z_star: np.ndarray) -> FeatureTask:
-    """The image points, the scenario's plug-in or the caller's feature task."""
+def _feature_task(
+    scenario: Scenario, parts: Parts, s_star: np.ndarray, Z_star: np.ndarray, taught_error_px: float | None
+) -> FeatureTask:
+    """The image points (which report their taught s*'s error), the scenario's plug-in or the caller's task."""
     named = scenario.controller.feature_task
     if parts.feature_task is not None:
         if named is not None:
@@ -232,7 +231,7 @@ def _feature_task(scenario: Scenario, parts: Parts, s_star: np.ndarray, Z_star: 
         return parts.feature_task
     if named is not None:
         return load_plugin(scenario, "[controller] feature_task", named)(scenario)
-    return PointFeatureTask(s_star, Z_star, depth_mode(scenario))
+    return PointFeatureTask(s_star, Z_star, depth_mode(scenario), taught_error_px=taught_error_px)
 
 
 def _joint_vector(scenario: Scenario, key: str, values: tuple[float, ...], n: int) -> np.ndarray:
@@ -250,13 +249,13 @@ def _taught_desired(
     T_cam_target_goal: np.ndarray,
     s_nominal: np.ndarray,
     q_start: np.ndarray,
-    extra_metrics: dict[str, float],
+    taught: dict[str, float],
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``[vision] desired = "taught"``: IK to the goal camera pose, render there, detect: s* from the image.
 
     Z* (for the "desired"/"mean" matrices) comes from the pose reached at the goal configuration, or from
-    the pose estimated on the taught corners when the depth is estimated. ``extra_metrics`` gets the taught
-    corners' error against the analytic projection [px] (``taught_error_px``)."""
+    the pose estimated on the taught corners when the depth is estimated. ``taught`` gets the taught corners'
+    error against the analytic projection [px] (``taught_error_px``, which the point task reports)."""
     from vsredund.vision.rendered import teach_desired
 
     where = scenario.label
@@ -287,7 +286,7 @@ def _taught_desired(
     estimated = scenario.controller.depth is DepthChoice.ESTIMATED
     Z_star = (corners @ T_est[:3, :3].T + T_est[:3, 3])[:, 2] if estimated else Z_reached
     truth_px = camera.project(corners @ T_cam_target_reached[:3, :3].T + T_cam_target_reached[:3, 3])
-    extra_metrics["taught_error_px"] = float(np.linalg.norm(corners_px - truth_px, axis=1).max())
+    taught["taught_error_px"] = float(np.linalg.norm(corners_px - truth_px, axis=1).max())
     return s_star, Z_star, T_est
 
 
@@ -362,11 +361,11 @@ def build_arm_loop(scenario: Scenario, parts: Parts = NO_PARTS) -> ServoLoop:
     sim = pool.lease(kin.description, offscreen_samples=samples, obstacles=_obstacle_geoms(scenario))
     sim.set_target(T_world_target, scenario.target.side_m)
     source: FeatureSourceContract = AnalyticFeatures(corners)
-    extra_metrics: dict[str, float] = {}
+    taught: dict[str, float] = {}
     camera = None
     if rendered:
         source, s_star, Z_star, camera = _rendered_source(
-            scenario, kin, sim, corners, T_world_target, T_cam_target_goal, s_star, Z_star, q_start, extra_metrics
+            scenario, kin, sim, corners, T_world_target, T_cam_target_goal, s_star, Z_star, q_start, taught
         )
     distances = None
     if scenario.obstacles:
@@ -391,7 +390,7 @@ def build_arm_loop(scenario: Scenario, parts: Parts = NO_PARTS) -> ServoLoop:
     )
     pool.give_back_when_collected(plant, sim)  # the plant owns the arm for this run
     tasks = secondary_tasks(scenario, kin.q_min, kin.q_max)
-    return _servo_loop(scenario, parts, plant, s_star, Z_star, tasks, extra_metrics, kin)
+    return _servo_loop(scenario, parts, plant, s_star, Z_star, tasks, taught.get("taught_error_px"), kin)
 
 
 def _obstacle_geoms(scenario: Scenario) -> list[ObstacleGeom]:
@@ -419,7 +418,7 @@ def _rendered_source(
     s_star: np.ndarray,
     Z_star: np.ndarray,
     q_start: np.ndarray,
-    extra_metrics: dict[str, float],
+    taught: dict[str, float],
 ) -> tuple[FeatureSourceContract, np.ndarray, np.ndarray, PinholeCamera]:
     """Features from the rendered wrist image; with a taught s* (and its Z*) when the scenario asks for it."""
     from vsredund.vision.camera import PinholeCamera
@@ -432,7 +431,7 @@ def _rendered_source(
     T_cam_target_desired = T_cam_target_goal  # the IPPE prior of the first estimated pose
     if scenario.vision.desired is DesiredSource.TAUGHT:
         s_star, Z_star, T_cam_target_desired = _taught_desired(
-            scenario, kin, sim, camera, T_world_target, T_cam_target_goal, s_star, q_start, extra_metrics
+            scenario, kin, sim, camera, T_world_target, T_cam_target_goal, s_star, q_start, taught
         )
     vision = scenario.vision
     occluder_at = vision.occluder_at_s

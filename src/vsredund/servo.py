@@ -119,8 +119,6 @@ class ServoLoop:
     observers: list[ServoObserver] = field(default_factory=list)
     goal_depths_m: NDArray[np.float64] | None = None  # Z* of the goal, for the runaway guard's diagnosis
     kinematics: Any = None  # the arm's kinematics, handed to every part in the Context (None: free camera)
-    band_rho: float | None = None  # the joint-limit activation band, for the band metrics
-    extra_metrics: dict[str, float] = field(default_factory=dict)  # run-level facts (e.g. taught_error_px)
     # runaway guard: a command beyond these is physically absurd and stops the run (inf: no guard)
     max_command_linear_speed_mps: float = np.inf
     max_command_angular_speed_rad_s: float = np.inf
@@ -276,12 +274,14 @@ class ServoLoop:
     def run(self) -> Trajectory:
         info = self.plant.info()
         self._expect_shapes(info)
+        # a part's declaration, not a loop setting: the joint-limit band that band_iterations counts
+        band_rho = next((t.band_rho for t in self.controller.tasks if hasattr(t, "band_rho")), None)
         n_features = self.task.s_star.shape[0]
         sink = self.row_sink
         summary = None
         if sink is not None:  # the rows will not stay in memory: the metrics' reductions follow the chunks
             n_joints = None if info.joints is None else len(info.joints.names)
-            summary = RowSummary(column_names(n_features, n_joints, info.occluder), info.joints, self.band_rho)
+            summary = RowSummary(column_names(n_features, n_joints, info.occluder), info.joints, band_rho)
         rec = TrajectoryRecorder(n_features, info.joints, sink=sink, summary=summary, occluder=info.occluder)
         shape = TaskShape(self._feature_names, self._image_points, self.task.s_star)
         for observer in self.observers:
@@ -335,8 +335,9 @@ class ServoLoop:
             stop_reason=stop_reason,
             events=events,
             joints=info.joints,
-            band_rho=self.band_rho,
-            extra_metrics={**self.extra_metrics, **report.metrics},
+            band_rho=band_rho,
+            # the metrics each part reports: the main task's (a taught s*), then the plant's (its source's)
+            extra_metrics={**_part_report(self.task), **report.metrics},
             interrupted=interrupted,
             summary=summary,
             streamed_rows=None if sink is None else rec.rows,
@@ -373,6 +374,12 @@ def stopped_event(reason: str) -> str:
 
 
 _DEGENERATE_DEPTH_M = 0.01  # a point closer than 1 cm to the camera plane: no bundled scenario comes near
+
+
+def _part_report(part: object) -> dict[str, float]:
+    """The run-level metrics a part reports (``report()``: e.g. a taught s*'s error), {} for a part without."""
+    report = getattr(part, "report", None)
+    return {} if report is None else dict(report())
 
 
 def _part_failed(k: int, what: str, exc: BaseException | None) -> Stopped:

@@ -7,6 +7,8 @@ comment names the mutation a check kills (tests/MUTATION.md)."""
 
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 import numpy as np
 
 from vsredund.control import ControlStep, DenseProjector
@@ -234,7 +236,12 @@ def test_a_stop_requested_during_iteration_2_ends_the_run_before_iteration_3_and
 def test_fallback_iterations_are_counted_with_the_first_one_and_events_come_in_order():
     report = PlantReport(metrics={"contacts": 2, "taught_error_px": 0.5}, events=("plant event",))
     plant = Plant(E0, report=report)
-    loop = _loop(plant, Scripted(degenerate_at=(0, 3)), max_iterations=6, extra_metrics={"taught_error_px": 0.1})
+
+    class TaughtTask(Task):
+        def report(self):  # the main task's own metric (a taught s*'s error), as PointFeatureTask reports it
+            return {"taught_error_px": 0.1, "task_only": 1.0}
+
+    loop = _loop(plant, Scripted(degenerate_at=(0, 3)), TaughtTask(), max_iterations=6)
     traj = loop.run()
     # first at 0, not at 3. Kills: the "no fallback yet" test `< 0` → `<= 0` or `< 1`.
     assert traj.events == [
@@ -245,8 +252,8 @@ def test_fallback_iterations_are_counted_with_the_first_one_and_events_come_in_o
     np.testing.assert_array_equal(traj["fallback"], [1, 0, 0, 1, 0, 0])
     # without a secondary task there is no g: the ratio is 0. Kills: 1.0 for a missing g.
     np.testing.assert_array_equal(traj["pg_norm_ratio"], np.zeros(6))
-    # the plant's report wins over the loop's own facts of the same name
-    assert dict(traj.extra_metrics) == {"taught_error_px": 0.5, "contacts": 2}
+    # every part's report is in the metrics; the plant's wins over the task's for the same name
+    assert dict(traj.extra_metrics) == {"taught_error_px": 0.5, "task_only": 1.0, "contacts": 2}
     assert not traj.has_secondary and traj.stop_reason is None and plant.halts == 0
     # the budget ran out: neither converged nor interrupted (False, not None); kept in memory (no
     # streamed_rows); dt, s* and the band as the loop's. Kills: those Trajectory fields wired to None.
@@ -340,7 +347,8 @@ def test_a_streamed_arm_run_has_the_same_metrics_as_one_kept_in_memory():
 
     def metrics(sink):
         plant = Plant(E0, J_cam=np.eye(N))
-        traj = _loop(plant, Scripted(), band_rho=0.45, row_sink=sink, max_iterations=5).run()
+        band = SimpleNamespace(band_rho=0.45)  # a secondary task declaring its band, as the joint-limit tasks do
+        traj = _loop(plant, Scripted(tasks=(band,)), row_sink=sink, max_iterations=5).run()
         return traj, compute_metrics(traj)
 
     kept, kept_metrics = metrics(None)

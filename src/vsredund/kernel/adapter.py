@@ -106,8 +106,6 @@ _COPIED = (
 _LOWERED_PARTS = ("plant", "controller", "task")  # read below, each of a type the kernel implements
 _MUST_BE_EMPTY = {  # what the kernel refuses when set, and why
     "observers": "observers watch the numpy loop's iterations",
-    "band_rho": "the joint-limit band is an arm's",
-    "extra_metrics": "run-level facts of a build come from arm plants",
     "row_sink": "a compiled run is not streamed (its rows are written after the run)",
     "kinematics": "an arm's kinematics: the kernel runs the free camera",
 }

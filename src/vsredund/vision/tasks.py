@@ -55,8 +55,17 @@ class PointFeatureTask:
 
     image_points = True
 
-    def __init__(self, s_star: NDArray[np.float64], Z_star: NDArray[np.float64], depth_mode: DepthMode) -> None:
+    def __init__(
+        self,
+        s_star: NDArray[np.float64],
+        Z_star: NDArray[np.float64],
+        depth_mode: DepthMode,
+        *,
+        taught_error_px: float | None = None,
+    ) -> None:
         self.s_star = s_star
+        # s* taught from an image ([vision] desired = "taught"): its corners' error against the truth [px]
+        self.taught_error_px = taught_error_px
         self.names = point_names(s_star.shape[0] // 2)
         self.Z_star = Z_star
         self.depth_mode = DepthMode(depth_mode)  # also accepts the strings "current", "desired", "mean"
@@ -65,6 +74,10 @@ class PointFeatureTask:
     def compute_features(self, ctx: Context) -> NDArray[np.float64]:
         m: Measurement = ctx.measurement  # type: ignore[assignment]  # the loop's context holds the plant's
         return m.s
+
+    def report(self) -> dict[str, float]:
+        """The task's run-level metrics: ``taught_error_px`` when s* was taught from an image."""
+        return {} if self.taught_error_px is None else {"taught_error_px": self.taught_error_px}
 
     def compute_error(self, ctx: Context) -> NDArray[np.float64]:
         m: Measurement = ctx.measurement  # type: ignore[assignment]

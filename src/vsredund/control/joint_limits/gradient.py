@@ -44,6 +44,12 @@ class GradientJointLimitAvoidance:
     rho: float = JointLimitsConfig.rho  # defaults and ranges live once, on the [joint_limits] config
     gain_rad_s: float = JointLimitsConfig.gain
 
+    @property
+    def band_rho(self) -> float:
+        """The activation band ρ (a fraction of each joint's range) this task declares for the run's
+        ``band_iterations`` metric (vsredund.metrics): the loop reads it from the part, not from a setting."""
+        return self.rho
+
     def __post_init__(self) -> None:
         q_min, q_max = _limits(self.q_min_rad, self.q_max_rad)
         object.__setattr__(self, "q_min_rad", q_min)

@@ -110,6 +110,12 @@ class IterativeJointLimitAvoidance:
     pivot_floor: float = JointLimitsConfig.pivot_floor
     max_correction_rad_s: float = math.inf  # no clip ([joint_limits] max_correction not given)
 
+    @property
+    def band_rho(self) -> float:
+        """The activation band ρ (a fraction of each joint's range) this task declares for the run's
+        ``band_iterations`` metric (vsredund.metrics): the loop reads it from the part, not from a setting."""
+        return self.rho
+
     def __post_init__(self) -> None:
         q_min, q_max = _limits(self.q_min_rad, self.q_max_rad)
         object.__setattr__(self, "q_min_rad", q_min)
