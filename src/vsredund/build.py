@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING, cast
 
 import numpy as np
 
-from vsredund.config import DepthChoice, DesiredSource, FeatureSource, JointLimitTask, RobotMode, Scenario
+from vsredund.config import DepthChoice, DesiredSource, FeatureSource, JointLimitTask, Scenario
 from vsredund.config.enums import Antialiasing
 from vsredund.control.controller import RedundancyController
 from vsredund.control.joint_limits import GradientJointLimitAvoidance, IterativeJointLimitAvoidance
@@ -268,10 +268,10 @@ def _taught_desired(
     )
     side_m = scenario.target.side_m
     try:
+        sim.set_q(q_goal)  # the image is taught at the goal configuration
         s_star, corners_px, T_est = teach_desired(
             sim,
             camera,
-            q_goal,
             s_nominal,
             side_m=side_m,
             T_cam_target_prior=T_cam_target_goal,
@@ -408,6 +408,27 @@ def _obstacle_geoms(scenario: Scenario) -> list[ObstacleGeom]:
     ]
 
 
+def _schedule_occluder(scenario: Scenario, sim: MujocoArm, corners: np.ndarray) -> None:
+    """The scenario's occluder as a scene event the simulator plays: [occluder] (a disc where the file puts
+    it, standing or moving) or [vision] occluder_at (on the line of sight to corner 0)."""
+    from vsredund.sim.scene_events import OccluderEntry
+
+    at_s, oc = scenario.vision.occluder_at_s, scenario.occluder
+    if oc is not None:
+        T_world_disc = pose_from_vector(np.array(oc.pose))
+        sim.schedule(
+            OccluderEntry(
+                round(oc.at_s / scenario.dt_s),
+                corners,
+                disc=(T_world_disc[:3, 3], T_world_disc[:3, 2], oc.radius),
+                velocity_world_m_s=np.zeros(3) if oc.velocity is None else np.array(oc.velocity),
+                dt_s=scenario.dt_s,
+            )
+        )
+    elif at_s is not None:
+        sim.schedule(OccluderEntry(round(at_s / scenario.dt_s), corners, dt_s=scenario.dt_s))
+
+
 def _rendered_source(
     scenario: Scenario,
     kin: ArmKinematics,
@@ -434,29 +455,17 @@ def _rendered_source(
             scenario, kin, sim, camera, T_world_target, T_cam_target_goal, s_star, q_start, taught
         )
     vision = scenario.vision
-    occluder_at = vision.occluder_at_s
-    disc = None
-    if scenario.occluder is not None:
-        occluder_at = scenario.occluder.at_s
-        T_world_disc = pose_from_vector(np.array(scenario.occluder.pose))
-        disc = (T_world_disc[:3, 3], T_world_disc[:3, 2], scenario.occluder.radius)
+    _schedule_occluder(scenario, sim, corners)
     source = RenderedFeatures(
         sim,
         camera,
         corners,
         s_star,
-        sync_joints=scenario.robot.mode is RobotMode.KINEMATIC,
         noise_std_grey=vision.noise_grey_std,
         blur_sigma_px=vision.blur_px,
         side_m=scenario.target.side_m,
         estimate_depth=scenario.controller.depth is DepthChoice.ESTIMATED,
         T_cam_target_prior=T_cam_target_desired,
-        occluder_iteration=None if occluder_at is None else round(occluder_at / scenario.dt_s),
-        occluder_disc=disc,
-        occluder_velocity_m_s=None
-        if scenario.occluder is None or scenario.occluder.velocity is None
-        else np.array(scenario.occluder.velocity),
-        dt_s=scenario.dt_s,
         supersample=k,
     )
     return source, s_star, Z_star, camera

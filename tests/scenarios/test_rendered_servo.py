@@ -210,7 +210,6 @@ def test_a_quadrilateral_that_is_not_the_square_stops_the_run():
             camera,
             square_corners(side_m),
             camera.normalized_from_pixels(true_px).reshape(-1),
-            sync_joints=False,
             side_m=side_m,
         )
 

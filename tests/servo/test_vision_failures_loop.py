@@ -78,24 +78,22 @@ def scenario_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 class SyntheticWrist:
-    """Stands in for the MuJoCo arm inside RenderedFeatures (``set_q``, ``render_wrist``): renders the
-    square at the camera pose the plant's kinematics give for the last q set, then applies the corruption
-    from iteration ``at`` on. Records the q of every frame."""
+    """Stands in for the MuJoCo arm inside RenderedFeatures (``render_wrist``): renders the square at the
+    camera pose the plant's kinematics give for the plant's q of this measurement (the plant places the
+    arm; the source only renders), then applies the corruption from iteration ``at`` on. Records the q of
+    every frame."""
 
     def __init__(self, loop: ServoLoop, corruption: Corruption | None, at: int) -> None:
         self.plant = loop.plant
         self.side_m = float(np.linalg.norm(self.plant.source.corners_target[1] - self.plant.source.corners_target[0]))
         self.corruption = corruption
         self.at = at
-        self.q = self.plant.q.copy()
         self.frame_q: list[np.ndarray] = []
         self.last_image: np.ndarray | None = None
 
-    def set_q(self, q: np.ndarray) -> None:
-        self.q = np.array(q, dtype=np.float64)
-
     def render_wrist(self, fovy_deg: float, width: int, height: int) -> np.ndarray:
         camera = PinholeCamera(width, height, fovy_deg)
+        self.q = self.plant.q.copy()
         T_world_cam, _ = self.plant.kin.camera_pose_and_jacobian(self.q)
         corners_px = project_square(camera, inverse(T_world_cam) @ self.plant.T_world_target, self.side_m)
         k = len(self.frame_q)

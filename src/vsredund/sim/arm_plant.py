@@ -142,6 +142,7 @@ class ArmPlant:
         self.mode = mode
         self.sim = sim
         self.source = source
+        self._frame = 0  # images rendered so far (= the iteration of the next measurement): scene events' clock
         self.T_world_target = np.asarray(T_world_target, dtype=np.float64)
         self.q = np.array(q_start, dtype=np.float64)
         self.q_min, self.q_max, self.qdot_max = kinematics.q_min, kinematics.q_max, kinematics.qdot_max
@@ -183,6 +184,12 @@ class ArmPlant:
         self._J_cam, self._T_world_cam = J_cam, T_world_cam
         T_cam_target = inverse(T_world_cam) @ self.T_world_target
         proximity = self._proximity(q, self.time_s)
+        sim = self.sim
+        if self.camera is not None and sim is not None:  # rendered: the simulator's scene of this frame
+            if self.mode is RobotMode.KINEMATIC:
+                sim.set_q(q)  # the integrated q (dynamic mode: MuJoCo's own state already)
+            sim.play_scene(self._frame, T_cam_target)  # the scenario's scene events (an occluder entering)
+            self._frame += 1
         f = self.source.features(q, T_cam_target)
         occlusion = self._occlusion(f, T_world_cam, J_cam)
         return Measurement(
@@ -201,9 +208,10 @@ class ArmPlant:
     def _occlusion(self, f: Features, T_world_cam: NDArray[np.float64], J_cam: NDArray[np.float64]) -> Proximity | None:
         """The occluder's image margins to the measured features [px] and their joint rows, when an occluder
         is in view (its geometry is known; the features are the detector's)."""
-        if f.occluder_world is None or self.camera is None:
+        occluder = None if self.sim is None else self.sim.occluder_world
+        if occluder is None or self.camera is None:
             return None
-        center_world, radius_m, velocity_world = f.occluder_world
+        center_world, radius_m, velocity_world = occluder
         T_cam_world = inverse(T_world_cam)
         center_cam = T_cam_world[:3, :3] @ center_world + T_cam_world[:3, 3]
         camera = self.camera

@@ -28,10 +28,6 @@ from vsredund.vision.features import MIN_DEPTH_M
 from vsredund.vision.pose import estimate_square_pose
 from vsredund.vision.source import Features
 
-# The occluder enters half-way between the camera and corner 0 of the square, on their line of sight, with a
-# radius that covers 0.3 × the square's side in the image around that corner: the target is cut, not hidden.
-_OCCLUDER_FRACTION_OF_DISTANCE = 0.5
-_OCCLUDER_IMAGE_RADIUS_PER_SIDE = 0.3
 # Neighbourhood of the last tracked corners where a failure's reason is looked at again: half the square's
 # size in the image all round (the white plate extends one side beyond the square) plus a few pixels.
 _ROI_MARGIN_PER_SIZE = 0.5
@@ -41,26 +37,12 @@ _MAX_POSE_REPROJECTION_RMS_PX = 2.0
 
 
 class WristRenderer(Protocol):
-    """What this module needs of a simulator (:class:`vsredund.sim.mujoco.MujocoArm` is one): the arm
-    placed, the wrist camera rendered and located, the occluder moved. Nothing else of the simulator is read,
-    so a test may stand in for it with any object that has these methods (only those it calls)."""
-
-    def set_q(self, q: NDArray[np.float64]) -> None:
-        """Place the arm at joint positions q [rad]."""
-        ...
+    """What this module needs of a simulator (:class:`vsredund.sim.mujoco.MujocoArm` is one): the wrist camera
+    rendered, nothing written (the simulator owns its scene: the plant places the arm, the simulator plays the
+    scene events). A test may stand in for it with any object that renders."""
 
     def render_wrist(self, fovy_deg: float, width: int, height: int) -> NDArray[np.uint8]:
         """The wrist camera's uint8 RGB image, height×width×3, row 0 at the top."""
-        ...
-
-    def camera_pose(self) -> NDArray[np.float64]:
-        """T_world_cam (vision convention: x right, y down, z forward) at the current state."""
-        ...
-
-    def place_occluder(
-        self, center_world: NDArray[np.float64], normal_world: NDArray[np.float64], radius_m: float
-    ) -> None:
-        """Put the occluder disc of ``radius_m`` at ``center_world`` [m], its face normal to ``normal_world``."""
         ...
 
 
@@ -97,23 +79,17 @@ class RenderedFeatures:
         corners_target: NDArray[np.float64],
         s_reference: NDArray[np.float64],
         *,
-        sync_joints: bool,
         noise_std_grey: float = 0.0,
         blur_sigma_px: float = 0.0,
         seed: int = 0,
         side_m: float | None = None,
         estimate_depth: bool = False,
         T_cam_target_prior: NDArray[np.float64] | None = None,
-        occluder_iteration: int | None = None,
-        occluder_disc: tuple[NDArray[np.float64], NDArray[np.float64], float] | None = None,
-        occluder_velocity_m_s: NDArray[np.float64] | None = None,
-        dt_s: float = 0.0,
         supersample: int = 1,
     ) -> None:
         self.sim = sim
         self.camera = camera
         self.corners_target = corners_target
-        self.sync_joints = sync_joints  # kinematic mode: the renderer follows the integrated q
         self.noise_std_grey = noise_std_grey
         self.blur_sigma_px = blur_sigma_px
         self._rng = np.random.default_rng(seed)
@@ -128,29 +104,10 @@ class RenderedFeatures:
         # The IPPE choice: the previous estimate; before the first one, the prior (e.g. the desired pose).
         self._T_prev = None if T_cam_target_prior is None else np.asarray(T_cam_target_prior, dtype=np.float64)
         self.depth_errors_m: list[float] = []  # |Z^ - Z| per corner, estimated depth only
-        self.occluder_iteration = occluder_iteration
-        # where the occluder enters: (centre [m], face normal, radius [m]) in the world; None: on the line of
-        # sight to corner 0 (the "target lost" case of [vision] occluder_at)
-        self.occluder_disc = occluder_disc
-        # a moving disc translates at this velocity (world, m/s) from its entry on, one frame per dt_s
-        self.occluder_velocity = np.zeros(3) if occluder_velocity_m_s is None else np.asarray(occluder_velocity_m_s)
-        self.dt_s = dt_s
-        # (centre, radius, velocity) in the world once placed
-        self.occluder_world: tuple[NDArray[np.float64], float, NDArray[np.float64]] | None = None
-        self.frame = 0  # frames rendered so far (= the iteration of the next measurement)
         self.supersample = supersample
 
     def features(self, q: NDArray[np.float64], T_cam_target: NDArray[np.float64]) -> Features:
-        if self.sync_joints:
-            self.sim.set_q(q)
-        if self.frame == self.occluder_iteration:
-            if self.occluder_disc is None:
-                self._place_occluder(T_cam_target)
-            else:
-                self._move_disc(self.occluder_disc)
-        elif self.occluder_disc is not None and self.occluder_world is not None and self.occluder_velocity.any():
-            self._move_disc(self.occluder_disc)
-        self.frame += 1
+        # the simulator holds the scene of this frame (the arm at q, the scene events played: ArmPlant.measure)
         image = render_wrist_image(self.sim, self.camera, self.supersample)
         if self.noise_std_grey > 0.0 or self.blur_sigma_px > 0.0:
             image = corrupt(image, self.noise_std_grey, self.blur_sigma_px, self._rng)
@@ -170,7 +127,7 @@ class RenderedFeatures:
         if self.estimate_depth:
             Z_true, Z = Z, Z_estimated
             self.depth_errors_m.extend(np.abs(Z - Z_true).tolist())
-        return Features(s=s, Z=Z, image=image, corners_px=detection.corners_px, occluder_world=self.occluder_world)
+        return Features(s=s, Z=Z, image=image, corners_px=detection.corners_px)
 
     def _reason(self, image: NDArray[np.uint8], reason: object, last_px: NDArray[np.float64]) -> object:
         """The failure's reason, looked at again near where the target was last seen.
@@ -211,29 +168,6 @@ class RenderedFeatures:
         self._T_prev = pose.T_cam_target
         return Z
 
-    def _move_disc(self, disc: tuple[NDArray[np.float64], NDArray[np.float64], float]) -> None:
-        """The scenario's disc at this frame: its entry pose, translated since then at its velocity."""
-        assert self.occluder_iteration is not None
-        center0, normal, radius = disc
-        elapsed_s = (self.frame - self.occluder_iteration) * self.dt_s
-        center = np.asarray(center0, dtype=np.float64) + self.occluder_velocity * elapsed_s
-        self.sim.place_occluder(center, normal, radius)
-        self.occluder_world = (center, float(radius), self.occluder_velocity)
-
-    def _place_occluder(self, T_cam_target: NDArray[np.float64]) -> None:
-        """The scheduled occluder enters the line of sight from the camera to corner 0 of the square."""
-        T_world_cam = self.sim.camera_pose()
-        camera_world = T_world_cam[:3, 3]
-        T_world_target = T_world_cam @ T_cam_target
-        corner_world = T_world_target[:3, :3] @ self.corners_target[0] + T_world_target[:3, 3]
-        to_camera = camera_world - corner_world
-        center = corner_world + _OCCLUDER_FRACTION_OF_DISTANCE * to_camera
-        side_m = float(np.linalg.norm(self.corners_target[1] - self.corners_target[0]))
-        # same angular size: radius / (distance to the camera) = 0.3 side / (distance of the corner)
-        radius = _OCCLUDER_IMAGE_RADIUS_PER_SIDE * side_m * (1.0 - _OCCLUDER_FRACTION_OF_DISTANCE)
-        self.sim.place_occluder(center, to_camera, radius)
-        self.occluder_world = (center, radius, np.zeros(3))
-
     def report(self) -> dict[str, float]:
         if not self.errors_px:
             return {}
@@ -249,22 +183,21 @@ class RenderedFeatures:
 def teach_desired(
     sim: WristRenderer,
     camera: PinholeCamera,
-    q_goal: NDArray[np.float64],
     s_nominal: NDArray[np.float64],
     *,
     side_m: float,
     T_cam_target_prior: NDArray[np.float64] | None = None,
     supersample: int = 1,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-    """Teach s*: put the arm at ``q_goal``, render, detect the square; returns (s*, corners [px], T_cam_target^).
+    """Teach s*: render the arm where the simulator holds it (the caller puts it at the goal configuration),
+    detect the square; returns (s*, corners [px], T_cam_target^).
 
     The detected corners are labelled like the nominal desired features ``s_nominal`` (the user says which
     corner is which once; any in-plane error below 45° is fine); their values come from the image only.
     ``T_cam_target^`` is the pose estimated on them (for Z* when the depth is estimated; the prior, e.g. the
-    nominal goal pose, settles IPPE's planar ambiguity near a fronto-parallel view). The arm is left
-    at ``q_goal``: the caller puts it back at the start. ValueError with the reason when nothing is found.
+    nominal goal pose, settles IPPE's planar ambiguity near a fronto-parallel view). Nothing of the scene is
+    written here. ValueError with the reason when nothing is found.
     """
-    sim.set_q(q_goal)
     image = render_wrist_image(sim, camera, supersample)
     detection = detect_square_corners(image, camera.pixels_from_normalized(s_nominal.reshape(4, 2)))
     if not detection.ok:

@@ -21,8 +21,6 @@ class Features:
     Z: NDArray[np.float64]  # depths for the interaction matrix (N, m)
     image: NDArray[np.uint8] | None = None
     corners_px: NDArray[np.float64] | None = None
-    # the occluder disc in view, (centre [m], radius [m], velocity [m/s]) in the world; None when there is none
-    occluder_world: tuple[NDArray[np.float64], float, NDArray[np.float64]] | None = None
 
 
 class FeatureSource(Protocol):

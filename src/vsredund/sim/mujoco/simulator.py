@@ -35,6 +35,7 @@ from vsredund.sim.mujoco.scene import (
     ObstacleGeom,
     build_scene,
 )
+from vsredund.sim.scene_events import OccluderEntry, OccluderWorld
 from vsredund.spatial import inverse
 
 __all__ = ["MujocoArm", "StepResult"]
@@ -99,6 +100,7 @@ class MujocoArm:
                 f"{desc.name}: MuJoCo model has nq={m.nq}, nv={m.nv}, nu={m.nu}, expected {self.n} servoed hinges"
             )
         self.physics_dt_s = float(m.opt.timestep)
+        self._scene_events: list[OccluderEntry] = []  # what the scenario's script does in the scene (play_scene)
         self._resolve_ids()
         self.effort_limit_Nm: NDArray[np.float64] = m.actuator_forcerange[: self.n, 1].copy()
         self.servo_time_constant_s = float(servo_time_constant_s)
@@ -131,6 +133,7 @@ class MujocoArm:
         for name, array in self._model_arrays.items():
             array[...] = self._model_as_built[name]
         mujoco.mj_resetData(self.model, self.data)
+        self._scene_events.clear()
         self.set_q(self.description.q_home)
         self.kv = self._update_servo_gains()
         self.set_target(self.description.T_world_target, self.description.target_side_m)
@@ -235,6 +238,20 @@ class MujocoArm:
         self.model.geom_size[self._occluder_geom] = (radius_m, OCCLUDER_HALF_THICKNESS_M, 0.0)
         self.model.geom_rbound[self._occluder_geom] = float(np.hypot(radius_m, OCCLUDER_HALF_THICKNESS_M))
         mujoco.mj_kinematics(self.model, self.data)  # the mocap pose reaches the geom (the state is untouched)
+
+    def schedule(self, event: OccluderEntry) -> None:
+        """A scene event of this run, played by :meth:`play_scene` (cleared by :meth:`reset`)."""
+        self._scene_events.append(event)
+
+    def play_scene(self, frame: int, T_cam_target: NDArray[np.float64]) -> None:
+        """The scene events at `frame` (one per control period), with the target's true pose in the camera."""
+        for event in self._scene_events:
+            event.play(self, frame, T_cam_target)
+
+    @property
+    def occluder_world(self) -> OccluderWorld | None:
+        """The occluder disc where an event put it: (centre [m], radius [m], velocity [m/s]) in the world."""
+        return next((e.world for e in self._scene_events if e.world is not None), None)
 
     def hide_occluder(self) -> None:
         """Park the occluder back out of sight (its default)."""
