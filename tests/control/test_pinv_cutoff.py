@@ -31,9 +31,13 @@ def test_cutoff_keeps_1e_5_and_drops_1e_7(shape, sigma_max):
     np.testing.assert_allclose(classic_projector(kj.J), P_expected, atol=1e-9)
     # the classical law and the controller use the same cut-off: q̇_e = −λ J⁺ e (eq 2)
     e = U @ np.linspace(1.0, 2.0, k)
-    np.testing.assert_allclose(classic_law(0.5, e, kj.J), -0.5 * expected @ e, rtol=1e-9)
+    qdot_expected = -0.5 * expected @ e
+    # norm-wise, not element-wise: an entry of q̇ may be a cancellation of two large terms. The kept singular
+    # values span κ = 1e5, so the SVD's round-off is ~κ·eps·‖q̇‖ (×64: any BLAS kernel's summation order)
+    atol = 64 * np.finfo(float).eps * 1e5 * np.linalg.norm(qdot_expected)
+    np.testing.assert_allclose(classic_law(0.5, e, kj.J), qdot_expected, rtol=0, atol=atol)
     step = RedundancyController(ControllerConfig(law="classic", projector="classic")).compute(e, kj.J)
-    np.testing.assert_allclose(step.qdot_main, -0.5 * expected @ e, rtol=1e-9)
+    np.testing.assert_allclose(step.qdot_main, qdot_expected, rtol=0, atol=atol)
     np.testing.assert_allclose(step.projector, P_expected, atol=1e-9)
 
 
