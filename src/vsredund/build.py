@@ -41,7 +41,16 @@ if TYPE_CHECKING:  # adapters imported lazily below: a free-camera build never l
     from vsredund.vision.camera import PinholeCamera
     from vsredund.vision.source import FeatureSource as FeatureSourceContract
 
-__all__ = ["NO_PARTS", "Parts", "arm_start", "build_arm_loop", "build_loop", "depth_mode", "secondary_tasks"]
+__all__ = [
+    "NO_PARTS",
+    "SECONDARY_TASKS",
+    "Parts",
+    "arm_start",
+    "build_arm_loop",
+    "build_loop",
+    "depth_mode",
+    "secondary_tasks",
+]
 
 # a controller of your own, or what makes one from the scenario and its secondary tasks (as [controller] custom)
 ControllerFactory = Callable[[Scenario, list[SecondaryTask]], Controller]
@@ -73,63 +82,94 @@ class Parts:
 NO_PARTS = Parts()
 
 
-def secondary_tasks(
-    scenario: Scenario, q_min: np.ndarray | None = None, q_max: np.ndarray | None = None
-) -> list[SecondaryTask]:
-    """The scenario's secondary tasks; the controller sums their g before projecting (P·Σg).
+JointRange = tuple[np.ndarray, np.ndarray]  # an arm's joint limits (q_min, q_max) [rad]
 
-    A ``[joint_limits]`` task needs the arm's joint limits ``q_min``/``q_max`` (rad), given by
-    :func:`build_arm_loop`."""
-    tasks: list[SecondaryTask] = []
+
+def _constant_twist(scenario: Scenario, limits: JointRange | None) -> list[SecondaryTask]:
     twist = scenario.secondary.twist_cam
-    if twist is not None:
-        tasks.append(ConstantTwist(np.array(twist)))
-    if scenario.secondary.joint_velocity is not None:
-        tasks.append(ConstantJointVelocity(np.array(scenario.secondary.joint_velocity)))
-    for path in scenario.secondary.tasks:
-        tasks.append(load_plugin(scenario, "[secondary] tasks", path)(scenario))
+    return [] if twist is None else [ConstantTwist(np.array(twist))]
+
+
+def _constant_joint_velocity(scenario: Scenario, limits: JointRange | None) -> list[SecondaryTask]:
+    qdot = scenario.secondary.joint_velocity
+    return [] if qdot is None else [ConstantJointVelocity(np.array(qdot))]
+
+
+def _plugins(scenario: Scenario, limits: JointRange | None) -> list[SecondaryTask]:
+    return [load_plugin(scenario, "[secondary] tasks", path)(scenario) for path in scenario.secondary.tasks]
+
+
+def _joint_limits(scenario: Scenario, limits: JointRange | None) -> list[SecondaryTask]:
     jl = scenario.joint_limits
-    if jl is not None:
-        if q_min is None or q_max is None:
-            raise ScenarioError(f"{scenario.label}: [joint_limits] needs the arm's joint limits")
-        if jl.task is JointLimitTask.GRADIENT:
-            tasks.append(GradientJointLimitAvoidance(q_min, q_max, rho=jl.rho, gain_rad_s=jl.gain))
-        else:
-            tasks.append(
-                IterativeJointLimitAvoidance(
-                    q_min,
-                    q_max,
-                    rho=jl.rho,
-                    rho1=jl.rho1,
-                    lambda_tune=jl.lambda_tune,
-                    recovery_gain_per_s=jl.recovery_gain,
-                    pivot_floor=jl.pivot_floor,
-                    max_correction_rad_s=math.inf if jl.max_correction is None else jl.max_correction,
-                )
-            )
+    if jl is None:
+        return []
+    if limits is None:
+        raise ScenarioError(f"{scenario.label}: [joint_limits] needs the arm's joint limits")
+    q_min, q_max = limits
+    if jl.task is JointLimitTask.GRADIENT:
+        return [GradientJointLimitAvoidance(q_min, q_max, rho=jl.rho, gain_rad_s=jl.gain)]
+    return [
+        IterativeJointLimitAvoidance(
+            q_min,
+            q_max,
+            rho=jl.rho,
+            rho1=jl.rho1,
+            lambda_tune=jl.lambda_tune,
+            recovery_gain_per_s=jl.recovery_gain,
+            pivot_floor=jl.pivot_floor,
+            max_correction_rad_s=math.inf if jl.max_correction is None else jl.max_correction,
+        )
+    ]
+
+
+def _obstacle_avoidance(scenario: Scenario, limits: JointRange | None) -> list[SecondaryTask]:
     oa = scenario.obstacle_avoidance
-    if oa is not None:
-        tasks.append(
-            ObstacleAvoidance(
-                oa.d_safe,
-                oa.d_critical,
-                lambda_tune=oa.lambda_tune,
-                recovery_gain_per_s=oa.recovery_gain,
-                pivot_floor=oa.pivot_floor,
-            )
+    if oa is None:
+        return []
+    return [
+        ObstacleAvoidance(
+            oa.d_safe,
+            oa.d_critical,
+            lambda_tune=oa.lambda_tune,
+            recovery_gain_per_s=oa.recovery_gain,
+            pivot_floor=oa.pivot_floor,
         )
+    ]
+
+
+def _occlusion_avoidance(scenario: Scenario, limits: JointRange | None) -> list[SecondaryTask]:
     oc = scenario.occlusion_avoidance
-    if oc is not None:
-        tasks.append(
-            OcclusionAvoidance(
-                oc.margin_safe,
-                oc.margin_critical,
-                lambda_tune=oc.lambda_tune,
-                recovery_gain_per_s=oc.recovery_gain,
-                pivot_floor=oc.pivot_floor,
-            )
+    if oc is None:
+        return []
+    return [
+        OcclusionAvoidance(
+            oc.margin_safe,
+            oc.margin_critical,
+            lambda_tune=oc.lambda_tune,
+            recovery_gain_per_s=oc.recovery_gain,
+            pivot_floor=oc.pivot_floor,
         )
-    return tasks
+    ]
+
+
+# The registry of secondary tasks: each builder reads its own table of the scenario and gives its tasks (none
+# when the table is absent), in this order, which is the order of the sum Σg. A new kind of secondary task
+# (or guard acting as one) is its class in control/ plus one builder here.
+SECONDARY_TASKS: tuple[Callable[[Scenario, JointRange | None], list[SecondaryTask]], ...] = (
+    _constant_twist,
+    _constant_joint_velocity,
+    _plugins,
+    _joint_limits,
+    _obstacle_avoidance,
+    _occlusion_avoidance,
+)
+
+
+def secondary_tasks(scenario: Scenario, limits: JointRange | None = None) -> list[SecondaryTask]:
+    """The scenario's secondary tasks, from every builder of :data:`SECONDARY_TASKS`; the controller sums their
+    g before projecting (P·Σg). A ``[joint_limits]`` task needs the arm's joint limits (q_min, q_max) [rad],
+    given by :func:`build_arm_loop`."""
+    return [task for build in SECONDARY_TASKS for task in build(scenario, limits)]
 
 
 def build_loop(scenario: Scenario, parts: Parts = NO_PARTS) -> ServoLoop:
@@ -389,7 +429,7 @@ def build_arm_loop(scenario: Scenario, parts: Parts = NO_PARTS) -> ServoLoop:
         collisions=SceneCollisions(sim),
     )
     pool.give_back_when_collected(plant, sim)  # the plant owns the arm for this run
-    tasks = secondary_tasks(scenario, kin.q_min, kin.q_max)
+    tasks = secondary_tasks(scenario, (kin.q_min, kin.q_max))
     return _servo_loop(scenario, parts, plant, s_star, Z_star, tasks, taught.get("taught_error_px"), kin)
 
 

@@ -54,6 +54,18 @@ def test_a_robot_folder_copied_outside_the_package_runs_like_the_bundled_one(tmp
     np.testing.assert_array_equal(_short_run(mine), _short_run(bundled))
 
 
+def test_a_robot_folder_beside_a_scenario_opened_by_a_bare_relative_name(tmp_path, monkeypatch):
+    """`vsredund run case.toml` from the file's own folder with plant = "./my-ur5": the folder, not a name."""
+    shutil.copytree(models_dir() / "ur5", tmp_path / "my-ur5")
+    (tmp_path / "case.toml").write_text(_scenario_text("ur5-jointlimit-large", "./my-ur5"))
+    monkeypatch.chdir(tmp_path)
+    assert load_scenario("case.toml").plant.robot_toml == tmp_path / "my-ur5" / "robot.toml"
+    proc = subprocess.run(
+        [sys.executable, "-m", "vsredund", "run", "case.toml", "--out", "out"], capture_output=True, text=True
+    )
+    assert proc.returncode == 0, proc.stderr
+
+
 def test_a_robot_folder_with_its_own_urdf_and_meshes(tmp_path):
     """The xArm 7 moved into a folder of its own: URDF beside robot.toml, meshes relative to the URDF."""
     folder = tmp_path / "robots" / "my-xarm"

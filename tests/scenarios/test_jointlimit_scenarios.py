@@ -5,6 +5,7 @@ The numbers in the assertions are the measured ones documented in the scenario f
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from vsredund.config import parse_scenario
@@ -84,12 +85,14 @@ def test_joint_limits_parsed_and_built_next_to_the_twist():
     raw["secondary"] = {"velocity": [0.01, 0, 0, 0, 0, 0]}
     sc = parse_scenario(raw, "f.toml")
     assert sc.joint_limits is not None and sc.joint_limits.task == "iterative" and sc.joint_limits.rho == 0.2
-    tasks = secondary_tasks(sc, [-1.0] * 6, [1.0] * 6)
+    tasks = secondary_tasks(sc, (np.full(6, -1.0), np.full(6, 1.0)))
     assert isinstance(tasks[0], ConstantTwist) and isinstance(tasks[1], IterativeJointLimitAvoidance)
     assert tasks[1].rho == 0.2 and tasks[1].lambda_tune == 1.0
     with pytest.raises(ScenarioError, match="needs the arm's joint limits"):
         secondary_tasks(sc)
-    grad = secondary_tasks(parse_scenario(_raw(task="gradient", gain=2.0), "f.toml"), [-1.0] * 6, [1.0] * 6)
+    grad = secondary_tasks(
+        parse_scenario(_raw(task="gradient", gain=2.0), "f.toml"), (np.full(6, -1.0), np.full(6, 1.0))
+    )
     assert isinstance(grad[0], GradientJointLimitAvoidance) and grad[0].gain_rad_s == 2.0
 
 

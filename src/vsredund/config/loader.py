@@ -59,7 +59,8 @@ def parse_scenario(raw: dict[str, Any], source: str, path: Path | None = None) -
                     raise ConfigError(f"[{table}] {ARM_ONLY}")
         elif path is not None and isinstance(plant, str) and looks_like_path(plant):
             # a robot folder is relative to the scenario file, so a scenario and its robot move together
-            raw = {**raw, "plant": str(path.parent / Path(plant).expanduser())}
+            # (absolute: a file opened as "case.toml" has the parent ".", and "./arm" must stay a path)
+            raw = {**raw, "plant": str(path.parent.absolute() / Path(plant).expanduser())}
         scenario: Scenario = Scenario.from_mapping(raw, path=path)
     except ConfigError as exc:
         raise ScenarioError(f"{source}: {exc}") from None
