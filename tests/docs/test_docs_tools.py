@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import importlib.util
+import re
 from pathlib import Path
 
 import griffe
@@ -32,11 +33,16 @@ def test_an_object_without_a_docstring_is_left_alone():
     assert function.docstring is None
 
 
-def test_the_cli_page_gets_every_commands_help_at_build_time():
+def _hooks():
     spec = importlib.util.spec_from_file_location("docs_hooks", ROOT / "tools" / "docs_hooks.py")
     assert spec is not None and spec.loader is not None
     hooks = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(hooks)
+    return hooks
+
+
+def test_the_cli_page_gets_every_commands_help_at_build_time():
+    hooks = _hooks()
     page = (ROOT / "docs" / "reference" / "cli.md").read_text(encoding="utf-8")
     assert page.count(hooks.CLI_MARKER) == 1
     built = hooks.on_page_markdown(page, page=None, config=None, files=None)
@@ -46,3 +52,20 @@ def test_the_cli_page_gets_every_commands_help_at_build_time():
     for name in commands.choices:
         assert f"### vsredund {name}\n\n```text\nusage: vsredund {name} " in built
     assert "--golden DIR" in built and "--scheduler tcp://HOST:PORT" in built  # options, as argparse prints them
+
+
+def test_the_glossary_gets_the_secondary_measures_from_the_metrics_docstring():
+    hooks = _hooks()
+    page = (ROOT / "docs" / "reference" / "glossary.md").read_text(encoding="utf-8")
+    assert page.count(hooks.SECONDARY_MARKER) == 1
+    built = hooks.on_page_markdown(page, page=None, config=None, files=None)
+    import vsredund.metrics
+
+    # the docstring's definition list, read here on its own: a term line, then its indented definition
+    terms = re.findall(r"^``(\w+)`` \((.+)\)\n((?:    .+\n)+)", vsredund.metrics.__doc__ or "", re.M)
+    names = {name for name, _, _ in terms}
+    assert {"pg_norm_ratio", "pg_along_g", "g_norm", "secondary_share", "realised_g_fraction"} <= names
+    for name, where, definition in terms:
+        text = " ".join(definition.split()).replace("``", "`")
+        assert built.count(f"| `{name}` | {where} | {text} |") == 1, name
+        assert built.count(text) == 1, f"{name} is defined more than once"
