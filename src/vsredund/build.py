@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING, cast
 
 import numpy as np
 
-from vsredund.config import DepthChoice, DesiredSource, FeatureSource, JointLimitTask, Scenario
+from vsredund.config import FREE_CAMERA, DepthChoice, DesiredSource, FeatureSource, JointLimitTask, Scenario
 from vsredund.config.enums import Antialiasing
 from vsredund.control.controller import RedundancyController
 from vsredund.control.joint_limits import GradientJointLimitAvoidance, IterativeJointLimitAvoidance
@@ -42,7 +42,9 @@ if TYPE_CHECKING:  # adapters imported lazily below: a free-camera build never l
     from vsredund.vision.source import FeatureSource as FeatureSourceContract
 
 __all__ = [
+    "FEATURE_SOURCES",
     "NO_PARTS",
+    "PLANTS",
     "SECONDARY_TASKS",
     "Parts",
     "arm_start",
@@ -174,9 +176,12 @@ def secondary_tasks(scenario: Scenario, limits: JointRange | None = None) -> lis
 
 def build_loop(scenario: Scenario, parts: Parts = NO_PARTS) -> ServoLoop:
     """A ready loop for `scenario`: plant, point-feature task, controller and its secondary tasks, with the
-    caller's `parts` composed in (:class:`Parts`)."""
-    if scenario.plant.is_arm:
-        return build_arm_loop(scenario, parts)
+    caller's `parts` composed in (:class:`Parts`); the plant's builder from :data:`PLANTS`."""
+    return PLANTS["arm" if scenario.plant.is_arm else FREE_CAMERA](scenario, parts)
+
+
+def _free_camera_loop(scenario: Scenario, parts: Parts) -> ServoLoop:
+    """The ideal free-flying camera: the state is T_cam_target, the features the projection of the truth."""
     corners = square_corners(scenario.target.side_m)
     s_star, Z_star = _desired_features(scenario, pose_from_vector(np.array(scenario.camera.goal)), corners)
     plant = FreeCamera(
@@ -376,7 +381,7 @@ def arm_start(scenario: Scenario) -> tuple[ArmKinematics, np.ndarray, np.ndarray
 
 def build_arm_loop(scenario: Scenario, parts: Parts = NO_PARTS) -> ServoLoop:
     """Panda / UR5: Pinocchio kinematics, start by IK (or given joints), features from the chosen source."""
-    from vsredund.sim.arm_plant import AnalyticFeatures, ArmPlant
+    from vsredund.sim.arm_plant import ArmPlant
 
     kin, q_start, T_world_target = arm_start(scenario)
     corners = square_corners(scenario.target.side_m)
@@ -400,13 +405,10 @@ def build_arm_loop(scenario: Scenario, parts: Parts = NO_PARTS) -> ServoLoop:
     # the process's built arm of this scene when it has one (reset: as if just built), with its GL contexts
     sim = pool.lease(kin.description, offscreen_samples=samples, obstacles=_obstacle_geoms(scenario))
     sim.set_target(T_world_target, scenario.target.side_m)
-    source: FeatureSourceContract = AnalyticFeatures(corners)
     taught: dict[str, float] = {}
-    camera = None
-    if rendered:
-        source, s_star, Z_star, camera = _rendered_source(
-            scenario, kin, sim, corners, T_world_target, T_cam_target_goal, s_star, Z_star, q_start, taught
-        )
+    source, s_star, Z_star, camera = FEATURE_SOURCES[scenario.features](
+        scenario, kin, sim, corners, T_world_target, T_cam_target_goal, s_star, Z_star, q_start, taught
+    )
     distances = None
     if scenario.obstacles:
         from vsredund.sim.mujoco.distances import ObstacleDistances
@@ -469,6 +471,24 @@ def _schedule_occluder(scenario: Scenario, sim: MujocoArm, corners: np.ndarray) 
         sim.schedule(OccluderEntry(round(at_s / scenario.dt_s), corners, dt_s=scenario.dt_s))
 
 
+def _analytic_source(
+    scenario: Scenario,
+    kin: ArmKinematics,
+    sim: MujocoArm,
+    corners: np.ndarray,
+    T_world_target: np.ndarray,
+    T_cam_target_goal: np.ndarray,
+    s_star: np.ndarray,
+    Z_star: np.ndarray,
+    q_start: np.ndarray,
+    taught: dict[str, float],
+) -> tuple[FeatureSourceContract, np.ndarray, np.ndarray, PinholeCamera | None]:
+    """Features as the projection of the true pose: no image, no camera intrinsics, s* from the goal pose."""
+    from vsredund.sim.arm_plant import AnalyticFeatures
+
+    return AnalyticFeatures(corners), s_star, Z_star, None
+
+
 def _rendered_source(
     scenario: Scenario,
     kin: ArmKinematics,
@@ -480,7 +500,7 @@ def _rendered_source(
     Z_star: np.ndarray,
     q_start: np.ndarray,
     taught: dict[str, float],
-) -> tuple[FeatureSourceContract, np.ndarray, np.ndarray, PinholeCamera]:
+) -> tuple[FeatureSourceContract, np.ndarray, np.ndarray, PinholeCamera | None]:
     """Features from the rendered wrist image; with a taught s* (and its Z*) when the scenario asks for it."""
     from vsredund.vision.camera import PinholeCamera
     from vsredund.vision.rendered import RenderedFeatures
@@ -509,3 +529,9 @@ def _rendered_source(
         supersample=k,
     )
     return source, s_star, Z_star, camera
+
+
+# The registries of the assembly: a plant builder per kind of plant (every arm is one kind, its robot being
+# data), a feature source per [vision] features. A new kind is its builder plus one entry here.
+PLANTS: dict[str, Callable[[Scenario, Parts], ServoLoop]] = {FREE_CAMERA: _free_camera_loop, "arm": build_arm_loop}
+FEATURE_SOURCES = {FeatureSource.ANALYTIC: _analytic_source, FeatureSource.RENDERED: _rendered_source}
