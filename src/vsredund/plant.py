@@ -19,7 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 if TYPE_CHECKING:  # types only: the contract depends on neither the vision nor the control layer at run time
-    from vsredund.control.secondary import Proximity
+    from vsredund.control.context import ImageMargins, Proximity
     from vsredund.vision.camera import PinholeCamera
 
 __all__ = [
@@ -50,7 +50,7 @@ class Measurement(NamedTuple):
     image: NDArray[np.uint8] | None = None  # the camera frame the features came from, when rendered
     corners_px: NDArray[np.float64] | None = None  # detected corners (4×2 px), when rendered
     proximity: Proximity | None = None  # robot–obstacle distances and their Jacobians, where there are obstacles
-    occlusion: Proximity | None = None  # the occluder's image margins to the features [px], when one is in view
+    occlusion: ImageMargins | None = None  # the occluder's image margins to the features [px], when one is in view
 
 
 class Applied(NamedTuple):

@@ -287,7 +287,7 @@ class TrajectoryRecorder:
             row[self._qdot] = it.applied.qdot
         if self._c_occlusion is not None:
             occlusion = it.measurement.occlusion
-            row[self._c_occlusion] = np.nan if occlusion is None else float(occlusion.distance_m.min())
+            row[self._c_occlusion] = np.nan if occlusion is None else float(occlusion.margin_px.min())
         return row
 
     def finish(self) -> NDArray[np.float64]:

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from vsredund.control import Context, ControllerConfig, GainSchedule, Law, Projector, RedundancyController, pinv
+from vsredund.control.context import ImageMargins
 from vsredund.control.linalg import as_matrix, as_vector
 from vsredund.control.projectors import norm_denominator
 from vsredund.control.secondary import Proximity, TaskContext
@@ -173,7 +174,7 @@ def test_tasks_see_the_plants_proximity_and_occlusion():
     rng = np.random.default_rng(5)
     J, e = rng.normal(size=(8, 7)), rng.normal(size=8)
     near = Proximity(np.array([0.2]), rng.normal(size=(1, 7)), np.zeros(1), ("link / obstacle #1",))
-    margins = Proximity(np.array([30.0, 12.0]), rng.normal(size=(2, 7)), np.zeros(2))
+    margins = ImageMargins(np.array([30.0, 12.0]), rng.normal(size=(2, 7)), np.zeros(2))
     task = RecordingTask(np.zeros(7))
     RedundancyController(ControllerConfig(), [task]).compute(e, J, Context.of(proximity=near, occlusion=margins))
     (ctx,) = task.seen

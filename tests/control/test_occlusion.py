@@ -10,14 +10,15 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from numpy.typing import NDArray
 
+from vsredund.control.context import ImageMargins
 from vsredund.control.occlusion import (
     OcclusionAvoidance,
     occluder_in_view,
+    occlusion_image_margins,
     occlusion_margins,
-    occlusion_proximity,
 )
 from vsredund.control.projectors import DenseProjector
-from vsredund.control.secondary import Proximity, TaskContext
+from vsredund.control.secondary import TaskContext
 from vsredund.spatial import exp_se3, inverse
 
 F_PX = 200.0
@@ -91,8 +92,8 @@ def test_proximity_maps_the_rows_to_joints_through_J_cam():
     J_cam = rng.normal(size=(6, 7))
     s, Z = features(points)
     _, rows, _ = occlusion_margins(s, Z, center, radius, F_PX)
-    prox = occlusion_proximity(s, Z, center, radius, F_PX, J_cam)
-    np.testing.assert_allclose(prox.distance_jacobian, rows @ J_cam)
+    prox = occlusion_image_margins(s, Z, center, radius, F_PX, J_cam)
+    np.testing.assert_allclose(prox.margin_jacobian, rows @ J_cam)
 
 
 def test_in_view_only_in_front_and_overlapping_the_image():
@@ -103,7 +104,7 @@ def test_in_view_only_in_front_and_overlapping_the_image():
 
 
 def context(margin: NDArray[np.float64], A: NDArray[np.float64], qdot_main, P) -> TaskContext:
-    occ = Proximity(distance_m=margin, distance_jacobian=A, drift_m_s=np.zeros(margin.shape[0]))
+    occ = ImageMargins(margin_px=margin, margin_jacobian=A, drift_px_s=np.zeros(margin.shape[0]))
     return TaskContext(
         q=np.zeros(A.shape[1]), J_cam=None, qdot_main=qdot_main, projection=DenseProjector(P), occlusion=occ
     )

@@ -9,15 +9,15 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from vsredund.control.context import ImageMargins
 from vsredund.control.occlusion import (
     OcclusionAvoidance,
     _point_rows,
     min_margin,
     occluder_in_view,
+    occlusion_image_margins,
     occlusion_margins,
-    occlusion_proximity,
 )
-from vsredund.control.secondary import Proximity
 
 # f = 256 px, a disc of radius 1/8 m at 1/2 m: its image radius is 256·(1/8)/(1/2) = 64 px exactly
 F_PX, R_M, Z_M = 256.0, 0.125, 0.5
@@ -82,29 +82,31 @@ def test_a_feature_at_the_very_centre_of_the_image_circle() -> None:
     np.testing.assert_allclose(rows[0, 3:], -F_PX * np.array([rho * yc, -rho * xc, 0.0]), atol=1e-12)
 
 
-def test_proximity_carries_the_margins_the_drift_and_one_label_per_feature() -> None:
-    """Kills occlusion_proximity 7, 13 (the occluder's velocity not handed on), 25, 27, 28, 32 (fields)."""
+def test_the_image_margins_carry_the_margins_the_drift_and_one_label_per_feature() -> None:
+    """Kills occlusion_image_margins 7, 13 (the occluder's velocity not handed on), 25, 27, 28, 32 (fields)."""
     s = np.array([0.1, 0.0, -0.1, 0.05])
     Z = np.array([0.6, 0.5])
     C, u = np.array([0.0, 0.0, 0.25]), np.array([0.02, -0.01, 0.03])
     J_cam = np.arange(12.0).reshape(6, 2) / 10.0
     margin, rows, drift = occlusion_margins(s, Z, C, 0.01, F_PX, u)
     assert np.any(drift != 0.0)
-    prox = occlusion_proximity(s, Z, C, 0.01, F_PX, J_cam, u)
-    np.testing.assert_array_equal(prox.distance_m, margin)
-    np.testing.assert_array_equal(prox.drift_m_s, drift)
-    np.testing.assert_allclose(prox.distance_jacobian, rows @ J_cam)
+    prox = occlusion_image_margins(s, Z, C, 0.01, F_PX, J_cam, u)
+    np.testing.assert_array_equal(prox.margin_px, margin)
+    np.testing.assert_array_equal(prox.drift_px_s, drift)
+    np.testing.assert_allclose(prox.margin_jacobian, rows @ J_cam)
     assert prox.labels == ("feature 0 and the occluder", "feature 1 and the occluder")
 
 
 def test_min_margin() -> None:
     """Kills min_margin 1–5 (which no test ran)."""
     assert min_margin(None) is None
-    empty = Proximity(distance_m=np.zeros(0), distance_jacobian=np.zeros((0, 6)), drift_m_s=np.zeros(0))
+    empty = ImageMargins(margin_px=np.zeros(0), margin_jacobian=np.zeros((0, 6)), drift_px_s=np.zeros(0))
     assert min_margin(empty) is None
-    one = Proximity(distance_m=np.array([12.5]), distance_jacobian=np.zeros((1, 6)), drift_m_s=np.zeros(1))
+    one = ImageMargins(margin_px=np.array([12.5]), margin_jacobian=np.zeros((1, 6)), drift_px_s=np.zeros(1))
     assert min_margin(one) == 12.5
-    three = Proximity(distance_m=np.array([30.0, -2.0, 7.0]), distance_jacobian=np.zeros((3, 6)), drift_m_s=np.zeros(3))
+    three = ImageMargins(
+        margin_px=np.array([30.0, -2.0, 7.0]), margin_jacobian=np.zeros((3, 6)), drift_px_s=np.zeros(3)
+    )
     assert min_margin(three) == -2.0
 
 
@@ -140,9 +142,9 @@ def test_a_focal_length_below_one_pixel_is_accepted() -> None:
 
 
 def test_J_cam_must_have_six_rows_named() -> None:
-    """Kills occlusion_proximity 16, 17, 20–23."""
+    """Kills occlusion_image_margins 16, 17, 20–23."""
     with pytest.raises(ValueError, match=r"^J_cam must have 6 rows"):
-        occlusion_proximity(S, Z, C, 0.01, F_PX, np.zeros((5, 7)))
+        occlusion_image_margins(S, Z, C, 0.01, F_PX, np.zeros((5, 7)))
 
 
 @pytest.mark.parametrize(

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from vsredund.control import ControlStep, DenseProjector
-from vsredund.control.secondary import Proximity
+from vsredund.control.context import ImageMargins, Proximity
 from vsredund.plant import Applied, JointInfo, Measurement, PlantInfo, PlantReport
 from vsredund.servo import ServoLoop
 from vsredund.trajectory import OCCLUSION_MARGIN
@@ -113,7 +113,7 @@ E0 = [1.0, 0.0, 0.0, 0.0, 0.0, 0.0]
 
 def test_with_an_occluder_in_view_the_controller_gets_every_measurement_and_the_margin_is_recorded():
     # Iteration 0 sees the occluder (margins 3, 1.5, 2 px), iteration 1 does not (occlusion None).
-    margins = Proximity(np.array([3.0, 1.5, 2.0]), np.zeros((3, N)), np.zeros(3))
+    margins = ImageMargins(np.array([3.0, 1.5, 2.0]), np.zeros((3, N)), np.zeros(3))
     J_cam = 2.0 * np.eye(N)
     plant = Plant(E0, J_cam=J_cam, occlusions=[margins, None])
     spy = Spy()

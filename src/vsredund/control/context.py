@@ -17,7 +17,7 @@ from numpy.typing import NDArray
 
 from vsredund.spatial import inverse
 
-__all__ = ["Context", "Proximity", "Sensed", "Sensing"]
+__all__ = ["Context", "ImageMargins", "Proximity", "Sensed", "Sensing"]
 
 
 @dataclass(frozen=True)
@@ -33,6 +33,18 @@ class Proximity:
     distance_jacobian: NDArray[np.float64]  # m×n rows a_i [m/rad]
     drift_m_s: NDArray[np.float64]  # m, the obstacles' own contribution to ḋ [m/s]
     labels: tuple[str, ...] = ()  # "link / obstacle #k" per pair, for messages
+
+
+@dataclass(frozen=True)
+class ImageMargins:
+    """The occluder's image against the features, as the plant measured it (one margin per feature j), in
+    pixels: m_j > 0 clear, ≤ 0 the feature is covered. It changes as ṁ_j = b_j·q̇ + drift_j (control/occlusion.py
+    builds it, from the disc's image as a circle of radius r/Z_c)."""
+
+    margin_px: NDArray[np.float64]  # px, signed
+    margin_jacobian: NDArray[np.float64]  # rows b_j [px/rad] (the free camera: [px/(m or rad)] per twist entry)
+    drift_px_s: NDArray[np.float64]  # px/s, the occluder's own motion's contribution to ṁ
+    labels: tuple[str, ...] = ()  # "feature j and the occluder", for messages
 
 
 class Sensed(Protocol):
@@ -54,9 +66,7 @@ class Sensed(Protocol):
     def proximity(self) -> Proximity | None: ...  # robot–obstacle distances [m], where there are obstacles
 
     @property
-    def occlusion(
-        self,
-    ) -> Proximity | None: ...  # occluder–feature image margins, in px (a Proximity in pixels), when in view
+    def occlusion(self) -> ImageMargins | None: ...  # occluder–feature image margins [px], when in view
 
 
 class Sensing(NamedTuple):
@@ -67,7 +77,7 @@ class Sensing(NamedTuple):
     T_cam_target: NDArray[np.float64] | None = None
     T_world_cam: NDArray[np.float64] | None = None
     proximity: Proximity | None = None
-    occlusion: Proximity | None = None
+    occlusion: ImageMargins | None = None
 
 
 class Context(NamedTuple):
@@ -98,7 +108,7 @@ class Context(NamedTuple):
         return self.measurement.proximity
 
     @property
-    def occlusion(self) -> Proximity | None:
+    def occlusion(self) -> ImageMargins | None:
         return self.measurement.occlusion
 
     @property

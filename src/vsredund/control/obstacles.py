@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from vsredund.control.context import ImageMargins
 from vsredund.control.joint_limits import transition, transition_inverse
 from vsredund.control.linalg import as_matrix, as_vector
 from vsredund.control.secondary import Proximity, TaskContext
@@ -117,18 +118,26 @@ class ObstacleAvoidance:
         """g [rad/s, before projection]: zero while every pair is farther than d_safe."""
         return self.velocity_for(ctx.proximity, ctx)
 
-    def velocity_for(self, prox: Proximity | None, ctx: TaskContext) -> NDArray[np.float64]:
-        """g for the distances of ``prox`` (any unit: the bands are in the same unit as the distances; the
-        occlusion task, control/occlusion.py, passes image margins in pixels)."""
+    def velocity_for(self, prox: Proximity | ImageMargins | None, ctx: TaskContext) -> NDArray[np.float64]:
+        """g for the distances of ``prox`` (robot–obstacle distances [m], or the occlusion task's image margins
+        [px], control/occlusion.py: the bands are in the unit of what they guard)."""
         qdot_main = as_vector(ctx.qdot_main, "ctx.qdot_main")
         n = qdot_main.shape[0]
         g = np.zeros(n)
-        if prox is None or prox.distance_m.size == 0:
+        if prox is None:
             return g
-        m = prox.distance_m.shape[0]
-        d = as_vector(prox.distance_m, "proximity.distance_m")
-        A = as_matrix(prox.distance_jacobian, "proximity.distance_jacobian", m, n)
-        drift = as_vector(prox.drift_m_s, "proximity.drift_m_s", m)
+        if isinstance(prox, ImageMargins):
+            where, values, rows, own = "occlusion", prox.margin_px, prox.margin_jacobian, prox.drift_px_s
+            names = ("margin_px", "margin_jacobian", "drift_px_s")
+        else:
+            where, values, rows, own = "proximity", prox.distance_m, prox.distance_jacobian, prox.drift_m_s
+            names = ("distance_m", "distance_jacobian", "drift_m_s")
+        if values.size == 0:
+            return g
+        m = values.shape[0]
+        d = as_vector(values, f"{where}.{names[0]}")
+        A = as_matrix(rows, f"{where}.{names[1]}", m, n)
+        drift = as_vector(own, f"{where}.{names[2]}", m)
         P = as_matrix(ctx.projector, "ctx.projector", n, n)
         t, lam_l = self.targets(d, A @ qdot_main + drift)
         norms2 = np.einsum("ij,ij->i", A, A)

@@ -14,7 +14,8 @@ p_j and c (C is fixed in the world), and from Ż_c = −v_z − Z_c(ω_x y_c −
 
     L_m,j = f · ( n_jᵀ (L(p_j, Z_j) − L(c, Z_c)) − [0, 0, ρ/Z_c, ρ y_c, −ρ x_c, 0] ),   n_j = (p_j − c)/‖p_j − c‖
 
-and, through the camera Jacobian, ṁ = L_m J_cam q̇ + drift: a :class:`Proximity` in pixels. A moving
+and, through the camera Jacobian, ṁ = L_m J_cam q̇ + drift: the
+:class:`~vsredund.control.context.ImageMargins` (pixels). A moving
 occluder (velocity u = Ċ in the camera frame, the camera held still) adds the drift
 ṁ_j = f · (−n_jᵀ ċ − ρ̇) with ċ = (u_xy − c u_z)/Z_c and ρ̇ = −ρ u_z/Z_c. The task is the obstacle
 task's band law (control/obstacles.py) on these margins: zero while every margin is above ``margin_safe_px``,
@@ -30,11 +31,12 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from vsredund.control.context import ImageMargins
 from vsredund.control.linalg import as_matrix, as_vector
 from vsredund.control.obstacles import ObstacleAvoidance
-from vsredund.control.secondary import Proximity, TaskContext
+from vsredund.control.secondary import TaskContext
 
-__all__ = ["OcclusionAvoidance", "min_margin", "occluder_in_view", "occlusion_margins", "occlusion_proximity"]
+__all__ = ["OcclusionAvoidance", "min_margin", "occluder_in_view", "occlusion_image_margins", "occlusion_margins"]
 
 _MIN_DEPTH_M = 1e-6  # the occluder's centre must be in front of the camera for its image to exist
 # Above this normalised image radius (r/Z_c, 45°) the disc is beside the camera, not in front of it: the
@@ -111,7 +113,7 @@ def occlusion_margins(
     return focal_px * (dist - rho), focal_px * rows, focal_px * drift
 
 
-def occlusion_proximity(
+def occlusion_image_margins(
     s: NDArray[np.float64],
     Z_m: NDArray[np.float64],
     center_cam_m: NDArray[np.float64],
@@ -119,23 +121,23 @@ def occlusion_proximity(
     focal_px: float,
     J_cam: NDArray[np.float64],
     velocity_cam_m_s: NDArray[np.float64] | None = None,
-) -> Proximity:
-    """The margins as a :class:`Proximity` in pixels: ṁ = (L_m J_cam)·q̇ + drift."""
+) -> ImageMargins:
+    """The margins [px] with their rows: ṁ = (L_m J_cam)·q̇ + drift."""
     margin_px, L_m, drift = occlusion_margins(s, Z_m, center_cam_m, radius_m, focal_px, velocity_cam_m_s)
     J_cam = as_matrix(J_cam, "J_cam", rows=6)
-    return Proximity(
-        distance_m=margin_px,
-        distance_jacobian=L_m @ J_cam,
-        drift_m_s=drift,
+    return ImageMargins(
+        margin_px=margin_px,
+        margin_jacobian=L_m @ J_cam,
+        drift_px_s=drift,
         labels=tuple(f"feature {j} and the occluder" for j in range(margin_px.shape[0])),
     )
 
 
-def min_margin(occlusion: Proximity | None) -> float | None:
+def min_margin(occlusion: ImageMargins | None) -> float | None:
     """Smallest margin [px] of one measurement (None without an occluder in view)."""
-    if occlusion is None or occlusion.distance_m.size == 0:
+    if occlusion is None or occlusion.margin_px.size == 0:
         return None
-    return float(occlusion.distance_m.min())
+    return float(occlusion.margin_px.min())
 
 
 @dataclass(frozen=True, eq=False)

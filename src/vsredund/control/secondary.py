@@ -17,7 +17,7 @@ from typing import NamedTuple, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
-from vsredund.control.context import Context, Proximity
+from vsredund.control.context import Context, ImageMargins, Proximity
 from vsredund.control.linalg import pinv
 from vsredund.control.projectors import Projection
 from vsredund.errors import PartError
@@ -33,8 +33,8 @@ class TaskContext(NamedTuple):
     projection: Projection  # the projector that will filter g, as a map g ↦ P·g
     proximity: Proximity | None = None  # robot–obstacle distances, where the plant has obstacles
     # the occluder's image margins to the features (px) and their rows (px/rad), where an occluder is in view;
-    # a Proximity in pixels (control/occlusion.py builds it)
-    occlusion: Proximity | None = None
+    # (control/occlusion.py builds them)
+    occlusion: ImageMargins | None = None
     # the whole iteration (poses T_cam_target / T_world_cam, the arm's kinematics for point and frame
     # Jacobians, k, dt) as the loop gave it to the controller; None when the controller was called without one
     context: Context | None = None

@@ -40,8 +40,8 @@ import pinocchio as pin  # the arm's kinematics are Pinocchio's anyway (ArmKinem
 from numpy.typing import NDArray
 
 from vsredund.config.enums import RobotMode
-from vsredund.control.occlusion import occluder_in_view, occlusion_proximity
-from vsredund.control.secondary import Proximity
+from vsredund.control.context import ImageMargins, Proximity
+from vsredund.control.occlusion import occluder_in_view, occlusion_image_margins
 from vsredund.errors import ServoStop
 from vsredund.plant import Applied, JointInfo, LinkMesh, Measurement, PlantInfo, PlantReport, saturation_scale
 from vsredund.spatial import inverse
@@ -205,7 +205,9 @@ class ArmPlant:
             occlusion=occlusion,
         )
 
-    def _occlusion(self, f: Features, T_world_cam: NDArray[np.float64], J_cam: NDArray[np.float64]) -> Proximity | None:
+    def _occlusion(
+        self, f: Features, T_world_cam: NDArray[np.float64], J_cam: NDArray[np.float64]
+    ) -> ImageMargins | None:
         """The occluder's image margins to the measured features [px] and their joint rows, when an occluder
         is in view (its geometry is known; the features are the detector's)."""
         occluder = None if self.sim is None else self.sim.occluder_world
@@ -218,9 +220,9 @@ class ArmPlant:
         if not occluder_in_view(center_cam, radius_m, camera.f_px, camera.width_px, camera.height_px):
             return None  # behind or beside the camera, or outside the image: it hides nothing
         velocity_cam = T_cam_world[:3, :3] @ velocity_world
-        occlusion = occlusion_proximity(f.s, f.Z, center_cam, radius_m, camera.f_px, J_cam, velocity_cam)
+        occlusion = occlusion_image_margins(f.s, f.Z, center_cam, radius_m, camera.f_px, J_cam, velocity_cam)
         self.occluder_seen = True
-        self.min_occlusion_margin_px = min(self.min_occlusion_margin_px, float(occlusion.distance_m.min()))
+        self.min_occlusion_margin_px = min(self.min_occlusion_margin_px, float(occlusion.margin_px.min()))
         return occlusion
 
     def info(self) -> PlantInfo:
