@@ -27,6 +27,15 @@ from vsredund.control.secondary import SecondaryTask
 from vsredund.errors import PartError, ServoStop
 from vsredund.metrics import RowSummary
 from vsredund.plant import Applied, Measurement, Plant, PlantInfo
+from vsredund.stops import (
+    RunawayBounds,
+    at_iteration,
+    diverged_reason,
+    fallback_event,
+    non_finite_reason,
+    runaway_reason,
+    stopped_event,
+)
 from vsredund.trajectory import RowSink, Trajectory, TrajectoryRecorder, column_names
 from vsredund.vision.tasks import FeatureTask
 
@@ -225,45 +234,22 @@ class ServoLoop:
         Z: NDArray[np.float64],
         J: NDArray[np.float64],
     ) -> str:
-        """Which bound the command of iteration k broke (camera twist (m/s, rad/s), q̇ [rad/s]), by how much,
-        and the likely cause from the gain λ [1/s], the depths Z [m] and the task Jacobian J of the iteration.
-        Computed only on the stop, so the guard itself costs two dot products per iteration; the compiled
-        engine asks it too, so both engines word the stop alike."""
-        # hypot does not overflow where the squares do: a speed of 1e200 m/s is named as such, not as inf
-        vx, vy, vz, wx, wy, wz = twist.tolist()
-        v_mps, w_rad_s = math.hypot(vx, vy, vz), math.hypot(wx, wy, wz)
-        if v_mps > self.max_command_linear_speed_mps:
-            what = f"‖v‖ = {v_mps:.3g} m/s > {self.max_command_linear_speed_mps:g} m/s"
-        elif w_rad_s > self.max_command_angular_speed_rad_s:
-            what = (
-                f"‖ω‖ = {np.degrees(w_rad_s):.3g} deg/s > {np.degrees(self.max_command_angular_speed_rad_s):.4g} deg/s"
-            )
-        else:
-            i = int(np.argmax(np.abs(qdot)))
-            what = f"|q̇_{i + 1}| = {abs(qdot[i]):.3g} rad/s > {self.max_command_joint_speed_rad_s:g} rad/s"
-        return f"runaway command at iteration {k}: {what} (likely cause: {self._likely_cause(gain, Z, J)})"
-
-    def _likely_cause(self, gain: float, Z: NDArray[np.float64], J: NDArray[np.float64]) -> str:
-        # L_s has 1/Z terms and s = X/Z: a depth near (or behind) the camera plane, now or at the goal, makes
-        # the features and the command explode
-        z_min_m = float(np.min(Z))
-        if z_min_m < _DEGENERATE_DEPTH_M:
-            return f"a degenerate depth: Z = {z_min_m:.3g} m, the target on or behind the camera plane"
-        z_star = self.goal_depths_m
-        if z_star is not None and float(np.min(z_star)) < _DEGENERATE_DEPTH_M:
-            return f"a degenerate goal depth: Z* = {float(np.min(z_star)):.3g} m, the goal pose almost on the camera"
-        gain_dt = gain * self.dt_s
-        if gain_dt >= 1.0:  # the discrete loop e_k+1 ≈ (1 − λ·dt) e_k overshoots once λ·dt ≥ 1
-            return (
-                f"gain too high: lambda = {gain:.3g} 1/s with dt = {self.dt_s:g} s gives lambda·dt = "
-                f"{gain_dt:.3g} >= 1 (lower [controller] gain or dt)"
-            )
-        sigma = np.linalg.svd(J, compute_uv=False)
-        sigma_min = float(sigma[min(J.shape) - 1])
-        return (
-            f"a near-singular task Jacobian (smallest singular value {sigma_min:.3g}, largest {float(sigma[0]):.3g}): "
-            "typically the target seen from behind or edge-on, or an interaction-matrix depth choice "
-            "([controller] depth) that is singular at this pose; check [camera] start / goal, the target pose and dt"
+        """The runaway stop of iteration k against this loop's bounds (:func:`vsredund.stops.runaway_reason`);
+        the compiled engine asks it too, so both engines word the stop alike."""
+        return runaway_reason(
+            k,
+            twist,
+            qdot,
+            gain,
+            Z,
+            J,
+            RunawayBounds(
+                self.max_command_linear_speed_mps,
+                self.max_command_angular_speed_rad_s,
+                self.max_command_joint_speed_rad_s,
+            ),
+            self.goal_depths_m,
+            self.dt_s,
         )
 
     def request_stop(self, why: str) -> None:
@@ -345,35 +331,6 @@ class ServoLoop:
         for observer in self.observers:
             observer.on_finish(traj)
         return traj
-
-
-# How the loop words its stops and events: functions, so that the compiled engine words them alike.
-def at_iteration(reason: str, k: int) -> str:
-    """A stop the plant raised (ServoStop), at iteration k."""
-    return f"{reason} at iteration {k}"
-
-
-def non_finite_reason(k: int) -> str:
-    return f"non-finite command at iteration {k}"
-
-
-def diverged_reason(k: int, error_norm: float) -> str:
-    return f"diverged at iteration {k} (‖e‖ = {error_norm:.3g})"
-
-
-def fallback_event(count: int, first: int) -> str:
-    """The event of a run whose norm law / operator was singular at `count` iterations, the first at `first`."""
-    return (
-        f"norm operator singular (e = 0 or e in Ker(J^T)) at {count} iteration(s), "
-        f"first at {first}: classical law/projector used there"
-    )
-
-
-def stopped_event(reason: str) -> str:
-    return f"stopped: {reason}"
-
-
-_DEGENERATE_DEPTH_M = 0.01  # a point closer than 1 cm to the camera plane: no bundled scenario comes near
 
 
 def _part_report(part: object) -> dict[str, float]:

@@ -6,7 +6,8 @@ layer or of layers below it (run-time imports; `if TYPE_CHECKING:` blocks are an
     plant                            the contract between the loop and its plants (plain values)
     vision                           camera conventions, features, feature tasks, corner detection
     robot, sim                       Pinocchio kinematics, the free camera, the MuJoCo arm
-    servo, trajectory, metrics, build, kernel, plugins, provenance   the loop, assembling it from a config
+    servo, stops, trajectory, metrics, scenario_parts, build_arm, build, kernel, plugins, provenance
+                                     the loop, assembling it from a config
     record                           files, figures, Rerun recordings (observers of the loop)
     api, check, sweep                the Python API, the regression check, parameter sweeps
     commands, cli, bench, __main__   the command line and the benchmark (the top)
@@ -32,7 +33,18 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("plant",),
     ("vision",),
     ("robot", "sim"),
-    ("servo", "trajectory", "metrics", "build", "kernel", "plugins", "provenance"),
+    (
+        "servo",
+        "stops",
+        "trajectory",
+        "metrics",
+        "scenario_parts",
+        "build_arm",
+        "build",
+        "kernel",
+        "plugins",
+        "provenance",
+    ),
     ("record",),
     ("api", "check", "sweep"),
     ("commands", "cli", "cli_util", "bench", "__main__", "__init__"),

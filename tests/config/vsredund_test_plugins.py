@@ -6,9 +6,9 @@ import dataclasses
 
 import numpy as np
 
-from vsredund.build import depth_mode
 from vsredund.config import Scenario
 from vsredund.control import RedundancyController, TaskContext
+from vsredund.scenario_parts import depth_mode
 from vsredund.spatial import inverse, pose_from_vector, skew, thetau_from_rotation
 from vsredund.vision import PointFeatureTask, project_points, square_corners
 

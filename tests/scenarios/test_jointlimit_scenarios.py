@@ -77,9 +77,9 @@ def test_joint_limits_only_for_arm_plants():
 
 
 def test_joint_limits_parsed_and_built_next_to_the_twist():
-    from vsredund.build import secondary_tasks
     from vsredund.control.joint_limits import GradientJointLimitAvoidance, IterativeJointLimitAvoidance
     from vsredund.control.secondary import ConstantTwist
+    from vsredund.scenario_parts import secondary_tasks
 
     raw = _raw(task="iterative", rho=0.2, lambda_tune=1.0)
     raw["secondary"] = {"velocity": [0.01, 0, 0, 0, 0, 0]}

@@ -14,7 +14,7 @@ ORDER = 10
 
 
 def _cmd_render(args: argparse.Namespace) -> int:
-    from vsredund.build import arm_start
+    from vsredund.build_arm import arm_start
     from vsredund.config import load_scenario, resolve_scenario
 
     check_output("--out", args.out, folder=True)

@@ -5,9 +5,11 @@ that names the key (`where`). :mod:`vsredund.config.fields` picks them per annot
 
 from __future__ import annotations
 
+import difflib
 import math
 import types
 import typing
+from collections.abc import Callable, Iterable
 from enum import Enum
 from typing import Any
 
@@ -16,6 +18,7 @@ from vsredund.errors import ScenarioError
 __all__ = [
     "ConfigError",
     "Vec6",
+    "did_you_mean",
     "short",
     "strip_optional",
     "to_bool",
@@ -98,3 +101,10 @@ def short(value: Any) -> str:
     """The value as a message shows it: its repr, cut at 80 characters."""
     text = repr(value)
     return text if len(text) <= 80 else text[:77] + "..."
+
+
+def did_you_mean(word: str, known: Iterable[str], shown: Callable[[str], str] = repr, n: int = 3) -> str:
+    """ "did you mean 'side'?" (or "'a' or 'b'") when `word` is close to some of `known` (difflib's ratio
+    >= 0.6), else "": the one wording of every misspelt name's hint (keys, tables, scenarios, sweeps)."""
+    close = difflib.get_close_matches(word, list(known), n=n)
+    return f"did you mean {' or '.join(shown(c) for c in close)}?" if close else ""

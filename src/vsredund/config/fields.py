@@ -9,7 +9,6 @@ name to the message. The same declarations generate the docs' scenario key table
 from __future__ import annotations
 
 import dataclasses
-import difflib
 import functools
 import typing
 from collections.abc import Callable, Collection, Iterable, Mapping
@@ -20,6 +19,7 @@ from typing import Any, ClassVar, NamedTuple, TypeVar
 from vsredund.config.convert import (
     ConfigError,
     Vec6,
+    did_you_mean,
     short,
     strip_optional,
     to_bool,
@@ -41,7 +41,6 @@ __all__ = [
     "Section",
     "Vec6",
     "describe",
-    "did_you_mean",
     "internal",
     "setting",
     "toml_key",
@@ -263,12 +262,6 @@ def _coerce_sections(item: Any, where: str, value: Any) -> tuple[Any, ...]:
     return tuple(out)
 
 
-def did_you_mean(word: str, known: Iterable[str], shown: Callable[[str], str] = repr) -> str:
-    """ ", did you mean 'side'?" when `word` is close to some of `known` (difflib's ratio >= 0.6), else ""."""
-    close = difflib.get_close_matches(word, list(known), n=3)
-    return f", did you mean {' or '.join(shown(c) for c in close)}?" if close else ""
-
-
 def _must(rng: Range, key: str) -> str:
     text = rng.text(key)
     return f"be {text}" if text[0] in "<>" else f"satisfy {text}"
@@ -349,6 +342,7 @@ class Section:
         if unknown:
             known = ", ".join(by_key)
             hint = did_you_mean(unknown[0], list(by_key))
+            hint = f", {hint}" if hint else ""
             raise ConfigError(f"{cls.where(unknown[0])}: unknown key{hint} (known keys: {known})")
         return by_key
 

@@ -3,13 +3,13 @@ refuses unknown tables and tables that do not apply to the plant, and adds the f
 
 from __future__ import annotations
 
-import difflib
 import os
 import tomllib
 from pathlib import Path
 from typing import Any
 
-from vsredund.config.fields import ConfigError, did_you_mean
+from vsredund.config.convert import did_you_mean
+from vsredund.config.fields import ConfigError
 from vsredund.config.plant import ARM_ONLY, FREE_CAMERA, looks_like_path
 from vsredund.config.sections import Scenario
 from vsredund.errors import ScenarioError
@@ -73,7 +73,8 @@ _KNOWN_TABLES = ", ".join([*(f"[{t}]" for t in TABLES), *(f"[[{t}]]" for t in AR
 def _table_hint(table: str) -> str:
     """ ", did you mean [secondary]?" for a misspelt table name, as the known tables are written."""
     written = {t: f"[{t}]" for t in TABLES} | {t: f"[[{t}]]" for t in ARRAY_TABLES}
-    return did_you_mean(table, written, written.__getitem__)
+    hint = did_you_mean(table, written, written.__getitem__)
+    return f", {hint}" if hint else ""
 
 
 def load_scenario(path: Path | str) -> Scenario:
@@ -116,6 +117,6 @@ def resolve_scenario(name_or_path: str) -> Path:
         raise ScenarioError(f"{candidate}: is a folder, not a scenario file (a .toml file or a bundled name)")
     if candidate.suffix == ".toml" or any(sep and sep in name_or_path for sep in (os.sep, os.altsep)):
         raise ScenarioError(f"{candidate}: no such scenario file")
-    close = difflib.get_close_matches(name_or_path, list(known), n=3)
-    hint = f" (did you mean {' or '.join(repr(c) for c in close)}?)" if close else ""
+    hint = did_you_mean(name_or_path, known)
+    hint = f" ({hint})" if hint else ""
     raise ScenarioError(f"unknown scenario {name_or_path!r}{hint}; `vsredund list` shows the {len(known)} bundled ones")

@@ -23,15 +23,9 @@ from vsredund.control.secondary import ConstantTwist
 from vsredund.errors import ServoStop
 from vsredund.kernel import codes, loop
 from vsredund.kernel.jit import NUMBA_AVAILABLE, warn_fallback
-from vsredund.servo import (
-    ServoLoop,
-    at_iteration,
-    diverged_reason,
-    fallback_event,
-    non_finite_reason,
-    stopped_event,
-)
+from vsredund.servo import ServoLoop
 from vsredund.sim.free_camera import FreeCamera
+from vsredund.stops import at_iteration, diverged_reason, fallback_event, non_finite_reason, stopped_event
 from vsredund.trajectory import CONTROL_SCALARS, Trajectory, column_names
 from vsredund.vision.features import DepthMode
 from vsredund.vision.tasks import PointFeatureTask, point_names

@@ -26,7 +26,6 @@ resolved config (``Scenario.to_mapping()``), so identical configs share one run 
 
 from __future__ import annotations
 
-import difflib
 import hashlib
 import itertools
 import json
@@ -39,6 +38,7 @@ from pathlib import Path
 from typing import Any, TypeGuard
 
 from vsredund.config import Scenario, load_scenario, resolve_scenario
+from vsredund.config.convert import did_you_mean
 from vsredund.errors import ScenarioError, VsredundError
 from vsredund.resources import bundled_sweep_paths
 from vsredund.sweep.sampling import Choice, Distribution, PoseBall, Uniform, key_generator
@@ -125,8 +125,8 @@ def resolve_spec(name_or_path: Path | str) -> Path:
         return known[text]
     if candidate.is_file():
         return candidate
-    close = difflib.get_close_matches(text, list(known), n=3)
-    hint = f" (did you mean {' or '.join(repr(c) for c in close)}?)" if close else ""
+    hint = did_you_mean(text, known)
+    hint = f" ({hint})" if hint else ""
     raise SpecError(
         f"unknown sweep {text!r}{hint}: give a bundled sweep ({', '.join(known)}; `vsredund list` shows them) "
         "or a path to a .toml spec"
@@ -297,8 +297,8 @@ def _refuse_unknown_key(mapping: Mapping[str, Any], where: str, dotted: str, fai
         if not isinstance(value, Mapping):
             return
         if part not in value:
-            close = difflib.get_close_matches(".".join([*walked, part]), [".".join([*walked, k]) for k in value], n=1)
-            hint = f"did you mean {close[0]!r}? " if close else ""
+            hint = did_you_mean(".".join([*walked, part]), [".".join([*walked, k]) for k in value], n=1)
+            hint = f"{hint} " if hint else ""
             table = f"[{'.'.join(walked)}]" if walked else "the top level"
             raise fail(f"{where}: unknown key ({hint}{table} has {', '.join(value)})")
         walked.append(part)
