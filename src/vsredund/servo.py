@@ -47,11 +47,6 @@ __all__ = [
     "ServoObserver",
     "Stopped",
     "TaskShape",
-    "at_iteration",
-    "diverged_reason",
-    "fallback_event",
-    "non_finite_reason",
-    "stopped_event",
 ]
 
 
@@ -147,7 +142,7 @@ class ServoLoop:
     def _expect_shapes(self, info: PlantInfo) -> None:
         """The shapes the task declares (k features, L k×6) and the plant's n: checked at every iteration, so
         a plug-in returning anything else stops the run with its name instead of failing deep in the algebra
-        (again at run(): the task or controller may have been replaced since the loop was built)."""
+        (again at run(), which reads the task as it is then: the loop is a plain dataclass)."""
         task = self.task
         n_features = task.s_star.shape[0]
         self._e_shape, self._L_shape = (n_features,), (n_features, 6)

@@ -69,6 +69,11 @@ def _assert_refused(code: int, out: str, err: str, option: str, shown: str, why:
     assert why in lines[0], err
 
 
+def _shown(out: str, option: str, folder: bool) -> str:
+    """The path the refusal names: the folder itself, or the file the command would write in it."""
+    return out if folder else out + (".rrd" if option == "--rerun" else ".png")
+
+
 @pytest.mark.parametrize(("argv", "option", "folder"), COMMANDS, ids=IDS)
 def test_a_path_below_a_regular_file_is_refused_before_any_work(tmp_path, capsys, argv, option, folder):
     blocker = tmp_path / "a-file"
@@ -76,7 +81,7 @@ def test_a_path_below_a_regular_file_is_refused_before_any_work(tmp_path, capsys
     before = _files(tmp_path)
     out = str(blocker / "out")
     code, stdout, stderr = _run(tmp_path, capsys, argv, out)
-    shown = out if folder else out + (".rrd" if option == "--rerun" else ".png")
+    shown = _shown(out, option, folder)
     _assert_refused(code, stdout, stderr, option, shown, f"{blocker} is not a folder")
     assert _files(tmp_path) == before
 
@@ -86,7 +91,7 @@ def test_a_path_under_proc_is_refused(tmp_path, capsys, argv, option, folder):
     before = _files(tmp_path)
     out = "/proc/vsredund-no-such/out"
     code, stdout, stderr = _run(tmp_path, capsys, argv, out)
-    shown = out if folder else out + (".rrd" if option == "--rerun" else ".png")
+    shown = _shown(out, option, folder)
     _assert_refused(code, stdout, stderr, option, shown, "cannot write in the folder /proc")
     assert _files(tmp_path) == before
 
@@ -96,7 +101,7 @@ def test_an_immutable_folder_is_refused(tmp_path, capsys, immutable_dir, argv, o
     before = _files(tmp_path)
     out = str(immutable_dir / "out")
     code, stdout, stderr = _run(tmp_path, capsys, argv, out)
-    shown = out if folder else out + (".rrd" if option == "--rerun" else ".png")
+    shown = _shown(out, option, folder)
     _assert_refused(code, stdout, stderr, option, shown, f"cannot write in the folder {immutable_dir}")
     assert _files(tmp_path) == before
 

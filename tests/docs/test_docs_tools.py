@@ -2,21 +2,17 @@
 
 from __future__ import annotations
 
-import importlib.util
 import re
 from pathlib import Path
 
 import griffe
+from tools_modules import docs_hooks, load_tool
 
 ROOT = Path(__file__).resolve().parents[2]
 
 
 def _extension():
-    spec = importlib.util.spec_from_file_location("griffe_sphinx_roles", ROOT / "tools" / "griffe_sphinx_roles.py")
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module.SphinxRoles()
+    return load_tool("griffe_sphinx_roles").SphinxRoles()
 
 
 def test_sphinx_roles_become_code_spans_and_the_rest_is_kept():
@@ -33,16 +29,8 @@ def test_an_object_without_a_docstring_is_left_alone():
     assert function.docstring is None
 
 
-def _hooks():
-    spec = importlib.util.spec_from_file_location("docs_hooks", ROOT / "tools" / "docs_hooks.py")
-    assert spec is not None and spec.loader is not None
-    hooks = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(hooks)
-    return hooks
-
-
 def test_the_cli_page_gets_every_commands_help_at_build_time():
-    hooks = _hooks()
+    hooks = docs_hooks()
     page = (ROOT / "docs" / "reference" / "cli.md").read_text(encoding="utf-8")
     assert page.count(hooks.CLI_MARKER) == 1
     built = hooks.on_page_markdown(page, page=None, config=None, files=None)
@@ -55,7 +43,7 @@ def test_the_cli_page_gets_every_commands_help_at_build_time():
 
 
 def test_the_glossary_gets_the_secondary_measures_from_the_metrics_docstring():
-    hooks = _hooks()
+    hooks = docs_hooks()
     page = (ROOT / "docs" / "reference" / "glossary.md").read_text(encoding="utf-8")
     assert page.count(hooks.SECONDARY_MARKER) == 1
     built = hooks.on_page_markdown(page, page=None, config=None, files=None)

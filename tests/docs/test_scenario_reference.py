@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import csv
 import dataclasses
-import importlib.util
 import json
 import re
 import tomllib
@@ -16,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from tools_modules import docs_hooks
 
 from vsredund.cli import main
 from vsredund.config import parse_scenario
@@ -38,14 +38,6 @@ def _uncommented(block: str) -> str:
         if not line.startswith("# ") or re.match(r"\[\w+\]|\w+ *=", body):
             lines.append(body)
     return "\n".join(lines)
-
-
-def _hooks():
-    spec = importlib.util.spec_from_file_location("docs_hooks", ROOT / "tools" / "docs_hooks.py")
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 def test_every_format_example_is_valid_toml_commented_lines_included():
@@ -75,10 +67,10 @@ def test_the_sweeps_page_spec_is_valid(tmp_path):
 def test_the_key_table_is_generated_into_the_page_at_build_time():
     page = FORMAT_PAGE.read_text(encoding="utf-8")
     assert page.count(SCHEMA_MARKER) == 1, "the page must hold the marker the hook replaces"
-    built = _hooks().on_page_markdown(page, page=None, config=None, files=None)
+    built = docs_hooks().on_page_markdown(page, page=None, config=None, files=None)
     assert SCHEMA_MARKER not in built and markdown_table() in built
     other = "# A page\n\nno marker here\n"
-    assert _hooks().on_page_markdown(other, page=None, config=None, files=None) == other
+    assert docs_hooks().on_page_markdown(other, page=None, config=None, files=None) == other
 
 
 def test_the_key_table_lists_every_key_of_every_section():

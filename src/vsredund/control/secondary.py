@@ -84,7 +84,7 @@ def combined_velocity(tasks: Sequence[SecondaryTask], ctx: TaskContext) -> NDArr
     for task in tasks:
         try:
             g_task = task.joint_velocity(ctx)
-        except Exception as exc:  # a user's task: its failure stops the run with its name, never a traceback
+        except Exception as exc:  # a user's task: the loop stops the run with its name (and prints its traceback)
             raise PartError(f"secondary task {type(task).__name__} raised {type(exc).__name__}: {exc}") from exc
         if getattr(g_task, "shape", None) != shape:
             raise PartError(
